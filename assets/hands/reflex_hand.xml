@@ -34,12 +34,17 @@
   wound-in spool forces q_proximal + q_distal >= q_spool (a string pulls, it cannot push), and
   the joints' springs open the finger until the tendon is taut. A weak return spring on the
   proximal joint (0.03 N m/rad, preloaded against its open stop) and a stiffer one on the flexure
-  (0.5 N m/rad) make the free finger close almost straight (the spool angle follows the proximal
+  (1.0 N m/rad) make the free finger close almost straight (the spool angle follows the proximal
   encoder, as the driver's calibration assumes), while a finger whose proximal link is stopped
   by an object keeps curling its distal link as the spool winds in. The spool is a hinge with the
-  Dynamixel's reflected inertia; the MX-28's 2.5 N m stall torque through the spool is taken as
-  0.5 N m in joint units (about 4 N at a fingertip 116 mm out). Tactus's SimHand runs the motors'
-  position and velocity loops on the spool joints.
+  Dynamixel's reflected inertia. Its torque is capped at the Dynamixel MX-28's stall torque,
+  2.5 N m at 12 V (ROBOTIS e-manual, MX-28 specifications), taken one to one into joint units:
+  the ReFlex example controllers wind the motor through 3.6 rad for a full close of the
+  proximal joint's 0..pi plus the flexure's curl, about the spool's joint-unit travel here. (An
+  earlier 0.5 N m cap had no source; with it the squeeze stayed under the 0.52 kg water
+  bottle's weight.) How hard a finger presses is mostly set by the servo's stiffness (see
+  tactus-sim hands/reflex.rs) times how far the command runs ahead of the finger. Tactus's
+  SimHand runs the motors' position and velocity loops on the spool joints.
 
   Preshape: one motor turns finger 1's swivel; an equality makes finger 2's swivel follow it, so
   the two spread symmetrically (0: parallel and opposite the thumb, pi/2: facing each other).
@@ -234,11 +239,11 @@
 
   <!-- Torque motors on the spools and the preshape; Tactus's SimHand closes the Dynamixels'
        position and velocity loops around them at the physics rate (stiffness 0.5 N m/rad, a
-       compliant servo: see tactus-sim hands/reflex.rs). -->
+       compliant servo: see tactus-sim hands/reflex.rs), capped at the MX-28's stall torque. -->
   <actuator>
-    <motor name="finger1_motor" joint="finger1_spool" ctrlrange="-0.5 0.5"/>
-    <motor name="finger2_motor" joint="finger2_spool" ctrlrange="-0.5 0.5"/>
-    <motor name="finger3_motor" joint="finger3_spool" ctrlrange="-0.5 0.5"/>
+    <motor name="finger1_motor" joint="finger1_spool" ctrlrange="-2.5 2.5"/>
+    <motor name="finger2_motor" joint="finger2_spool" ctrlrange="-2.5 2.5"/>
+    <motor name="finger3_motor" joint="finger3_spool" ctrlrange="-2.5 2.5"/>
     <motor name="preshape_motor" joint="finger1_preshape" ctrlrange="-0.5 0.5"/>
   </actuator>
 </mujoco>

@@ -81,6 +81,10 @@ pub enum Command {
         /// Scenario configuration (TOML).
         #[arg(long)]
         config: Option<PathBuf>,
+        /// Controller configuration (TOML, the layout of configs/controller.toml) that replaces
+        /// the improved controller's, to measure a variant of your own against the faithful one.
+        #[arg(long)]
+        improved_config: Option<PathBuf>,
         /// Directory for pick_place_summary.csv and pick_place_trials.csv.
         #[arg(long, default_value = "out/control")]
         out: PathBuf,
@@ -145,8 +149,16 @@ pub fn run(command: Command) -> Result<()> {
             objects,
             seed,
             config,
+            improved_config,
             out,
-        } => table(trials, &objects, seed, config.as_deref(), &out),
+        } => table(
+            trials,
+            &objects,
+            seed,
+            config.as_deref(),
+            improved_config.as_deref(),
+            &out,
+        ),
         Command::Replay {
             recording,
             lowpass,
@@ -157,6 +169,14 @@ pub fn run(command: Command) -> Result<()> {
         } => replay(&recording, lowpass, highpass, rate, finger, out),
         Command::Experiments { seed, out } => experiments(seed, &out),
     }
+}
+
+/// A controller configuration file, for a hand sampled at `rate_hz`.
+fn controller_file(path: &Path, rate_hz: f64) -> Result<ControllerConfig> {
+    let mut c: ControllerConfig = config::load(Some(path))?;
+    c.sensing.sample_rate_hz = rate_hz;
+    c.validate()?;
+    Ok(c)
 }
 
 fn scenario(path: Option<&Path>) -> Result<PickPlaceConfig> {
@@ -180,12 +200,8 @@ fn run_one(
     cfg.hand = hand.into();
     let catalog = Catalog::default_catalog()?;
     let world = control::world(&catalog, &cfg, object)?;
-    let c: ControllerConfig = match controller_config {
-        Some(p) => {
-            let mut c: ControllerConfig = config::load(Some(p))?;
-            c.sensing.sample_rate_hz = cfg.sensor_rate_hz;
-            c
-        }
+    let c = match controller_config {
+        Some(p) => controller_file(p, cfg.sensor_rate_hz)?,
         None => controller.kind().config(cfg.sensor_rate_hz),
     };
     let label = controller.kind().name();
@@ -221,6 +237,7 @@ fn table(
     objects: &[String],
     seed: u64,
     config_path: Option<&Path>,
+    improved_path: Option<&Path>,
     out: &Path,
 ) -> Result<()> {
     if trials == 0 {
@@ -233,12 +250,16 @@ fn table(
     } else {
         objects.iter().map(String::as_str).collect()
     };
+    let mut controllers = control::both_controllers(cfg.sensor_rate_hz);
+    if let Some(p) = improved_path {
+        controllers[1].1 = controller_file(p, cfg.sensor_rate_hz)?;
+    }
     let started = std::time::Instant::now();
     let (results, rows, t) = control::measure(
         &catalog,
         &cfg,
         &objects,
-        &control::both_controllers(cfg.sensor_rate_hz),
+        &controllers,
         trials,
         seed,
         &Bars::default(),

@@ -102,6 +102,55 @@ fn the_table_is_the_same_on_one_or_two_threads() {
     assert_eq!(trials_csv(&one).lines().count(), 5);
 }
 
+/// The improved controller's reason to exist, on the table's own seeded trials (seed 1, the
+/// first four pringles cans): the faithful controller, gripping at its contact pressure, loses
+/// the can during the lift or the carry every time; the improved one carries and places it.
+/// Every lost object says where it was lost, every trial where its peak force was pressed.
+#[test]
+fn the_improved_controller_places_the_can_the_faithful_one_drops() {
+    let catalog = Catalog::default_catalog().unwrap();
+    let cfg = PickPlaceConfig::default();
+    let results = control::run(
+        &catalog,
+        &cfg,
+        &["pringles_can"],
+        &control::both_controllers(cfg.sensor_rate_hz),
+        4,
+        1,
+        &Silent,
+    )
+    .unwrap();
+    let (faithful, improved) = results.split_at(4);
+    let stages = [
+        "grasp",
+        "lift",
+        "carry",
+        "knock",
+        "pull",
+        "hold",
+        "to_platform",
+        "lowering",
+    ];
+    for m in &results {
+        assert!(m.failure.is_none(), "{m:?}");
+        assert!(
+            stages.contains(&m.peak_force_during.as_str()) || m.peak_force_during == "release",
+            "{m:?}"
+        );
+        assert_eq!(m.dropped, m.lost_during.is_some(), "{m:?}");
+        if let Some(stage) = &m.lost_during {
+            assert!(stages.contains(&stage.as_str()), "{m:?}");
+        }
+    }
+    assert!(faithful.iter().all(|m| !m.success()), "{faithful:?}");
+    let placed = improved.iter().filter(|m| m.success()).count();
+    assert!(placed >= 3, "improved placed {placed} of 4: {improved:?}");
+    assert!(
+        improved.iter().all(|m| m.touch_down_detected()),
+        "{improved:?}"
+    );
+}
+
 #[test]
 fn bad_scenarios_are_refused() {
     let catalog = Catalog::default_catalog().unwrap();

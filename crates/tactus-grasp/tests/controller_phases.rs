@@ -294,6 +294,31 @@ fn lift_hold_settles_then_compensates_slip_by_k_slip() {
     }
 }
 
+/// `eps_a` is read in g by default (Table 2.1 prints no unit; in m/s^2 it would sit below the
+/// palm accelerometer's noise): a 0.05 m/s^2 jolt is no touch-down, and it is one when
+/// `accel_scale` reads `eps_a` in m/s^2.
+#[test]
+fn eps_a_is_read_in_g_unless_told_otherwise() {
+    let script = Script {
+        touch_down: Some((3.5, 0.05)),
+        ..Script::default()
+    };
+    let touch_downs = |cfg: ControllerConfig| {
+        let (_, report) = drive(ScriptedHand::new(20.0, script), cfg, 20.0, 3.0, 6.0);
+        report
+            .events
+            .iter()
+            .filter(|e| matches!(e.kind, EventKind::TouchDown { .. }))
+            .count()
+    };
+    let cfg = test_config(20.0);
+    assert!((cfg.sensing.accel_scale * 9.80665 - 1.0).abs() < 1e-15);
+    assert_eq!(touch_downs(cfg), 0);
+    let mut in_ms2 = test_config(20.0);
+    in_ms2.sensing.accel_scale = 1.0;
+    assert_eq!(touch_downs(in_ms2), 1);
+}
+
 #[test]
 fn replace_waits_for_the_command_and_touch_down_ends_it() {
     let script = Script::default();

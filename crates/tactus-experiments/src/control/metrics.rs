@@ -218,22 +218,25 @@ pub fn summary_csv(rows: &[ClassSummary]) -> String {
 /// Every trial as a CSV line: its draws and what it did.
 pub fn trials_csv(results: &[TrialMetrics]) -> String {
     let mut s = String::from(
-        "object,controller,index,peak_accel,picked,dropped,released_early,peak_finger_force_n,\
+        "object,controller,index,peak_accel,picked,dropped,lost_during,released_early,\
+         peak_finger_force_n,peak_force_during,\
          crushed,slips_detected,in_hand_motion_m,slipped,true_contact_s,touch_down_s,\
          touch_down_error_s,peak_impact_n,on_platform,upright,place_timed_out,final_phase,\
          success,failure\n",
     );
     for t in results {
         s.push_str(&format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
             t.object,
             t.controller,
             t.setup.index,
             t.setup.peak_accel,
             t.picked,
             t.dropped,
+            t.lost_during.as_deref().unwrap_or(""),
             t.released_early,
             t.peak_finger_force,
+            t.peak_force_during,
             t.crushed,
             t.slips_detected,
             t.in_hand_motion,

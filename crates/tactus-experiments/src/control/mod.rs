@@ -38,8 +38,9 @@ use crate::report::{Report, Table};
 /// The glass jar (0.54 kg, 90 mm tall, friction 0.35) is kept as the hand's limit, not made
 /// easier: shorter than a finger's 140 mm reach, it is grasped with the palm at
 /// [`PickPlaceConfig::min_palm_height`], so only the fingers' distal links touch it, and
-/// holding its weight by friction needs at least `m g / mu` = 15 N of normal force, about what
-/// three 0.5 N m servos press at their tips (4 N each). A top grasp of it is expected to fail.
+/// holding its weight by friction needs at least `m g / mu` = 15 N of normal force, more than
+/// the compliant servos press through the distal links alone. A top grasp of it is expected to
+/// fail.
 pub const CLASSES: [&str; 4] = ["water_bottle", "pringles_can", "paper_cup", "glass_jar"];
 
 /// Which controller a trial runs.
@@ -72,37 +73,46 @@ impl ControllerKind {
 
 /// Tactus's improved controller for the simulated ReFlex: [`ControllerConfig::tactus`] (adaptive
 /// slip response, blanked placement detector, dwell before Load is stable), a grip margin, and
-/// four of Table 2.1's constants retuned, because the printed ones cannot work on this hand:
+/// three of Table 2.1's constants retuned, because the printed ones cannot work on this hand:
 /// - `K_F`: at 0.0036 rad a count one cycle's correction of a 100-count error turns the spool
-///   0.36 rad, which on the simulated finger (a rigid object, a 0.5 N m servo) swings a
+///   0.36 rad, which on the simulated finger (a rigid object, a compliant servo) swings a
 ///   sensor from nothing to saturation and back: a limit cycle, never inside the window. The
 ///   improved gain keeps the loop gain (K_F times counts per radian of spool) below one.
-/// - `dF+`: with the printed 40 counts and `F_des` set at the contact (20-60 counts), the window
-///   contains zero force, so Load is "stable" with the fingers barely touching; 10 counts makes
-///   the law actually reach `F_des`.
 /// - the grip margin (a [`tactus_grasp::controller::Variant`] switch): `F_des` from the contact
-///   alone is too light to lift the heavier objects before a slip is even seen.
+///   alone is too light to lift the heavier objects before a slip is even seen. Three times
+///   the contact pressure asks for more than the sensors can report on a can or a bottle, so
+///   the finger keeps closing until the servo's torque holds it.
 /// - `eps_slip`: at 20 Hz the 5 Hz high-pass and low-pass are complementary, so
 ///   `|F~_obs| <= |F_obs|` and the printed Weber fraction of 1 never fires (see
 ///   `configs/controller.toml`); 0.3 lets the detector see a slip.
-/// - `eps_BP`: 0.25 counts is below one count of sensor noise, so the band-pass condition never
-///   holds; 10 counts keeps its purpose (no slip while the grip itself changes fast).
+/// - `eps_BP`: at 20 Hz the 1-5 Hz band-pass passes everything the 5 Hz high-pass does, so any
+///   veto on it also vetoes every real slip (the printed 0.25 counts is below one count of
+///   noise); [`NO_BANDPASS_VETO`] switches the veto off.
+///
+/// Chosen on seed 2 (20 trials per class; `tactus control table --seed 2 --improved-config`)
+/// among grip margins 1-3, `dF+` 10, 25 and 40, `K_slip` 1.08-1.6, with and without the
+/// band-pass veto and with `F_des` capped below full scale; reported on seed 1. Measured
+/// trade-off: margins below 3 drop the can (it slides out during the lift before two slip
+/// responses have raised the grip), margins of 1.5 and more crush the paper cup.
 pub fn improved() -> ControllerConfig {
     let mut c = ControllerConfig::tactus();
     c.table_2_1.k_f = IMPROVED_K_F;
-    c.table_2_1.delta_f_plus = 10.0;
     c.table_2_1.eps_slip = 0.3;
-    c.table_2_1.eps_bp = 10.0;
+    c.table_2_1.eps_bp = NO_BANDPASS_VETO;
     c.variant.grip_margin = IMPROVED_GRIP_MARGIN;
     c
 }
+
+/// An `eps_BP` no band-passed disturbance reaches (counts; the sensors saturate at 255 a
+/// channel): slip is then judged on the Weber threshold alone.
+pub const NO_BANDPASS_VETO: f64 = 1e9;
 
 /// `K_F` of [`improved`] (rad a count).
 pub const IMPROVED_K_F: f64 = 0.001;
 
 /// Grip margin of [`improved`]: `F_des` is this many times the largest pressure seen while
 /// closing (see [`tactus_grasp::controller::Variant::grip_margin`]).
-pub const IMPROVED_GRIP_MARGIN: f64 = 4.0;
+pub const IMPROVED_GRIP_MARGIN: f64 = 3.0;
 
 /// The world of `object`: the configured hand (sampled at the configured rate), the table, the
 /// platform, the object.
@@ -239,7 +249,9 @@ pub fn demo(ctx: &DemoContext, report: &mut Report) -> Result<(), ExperimentErro
          TakkTile sensors a finger read at 20 Hz, a palm accelerometer) picks each object from \
          the table, carries it through a hold point where it is knocked and pulled, and places \
          it on a platform. The faithful controller uses Table 2.1 as printed; the improved one \
-         is ControllerConfig::tactus(). Both run the same seeded trials. Run `tactus control \
+         is tactus_experiments::control::improved() (a grip of three times the contact \
+         pressure, a slip threshold that can fire at 20 Hz, a placement detector that waits \
+         out the arm's start of descent). Both run the same seeded trials. Run `tactus control \
          table` for the full 50 trials per class.",
     );
     s.table(t);

@@ -107,6 +107,10 @@ pub struct TrialMetrics {
     /// The object left the hand (moved `drop_distance` in it, or touched the table again)
     /// before the hand released it.
     pub dropped: bool,
+    /// Where in the arm's script the object left the hand (first moved `drop_distance` in it or
+    /// touched the table again): `lift`, `carry`, `knock`, `pull`, `hold`, `to_platform` or
+    /// `lowering`. Says which disturbance a controller loses objects to.
+    pub lost_during: Option<String>,
     /// The hand released the object (Unload or Open began) before it touched the platform.
     pub released_early: bool,
     /// The largest normal force one finger pressed on the object (N), averaged over
@@ -114,6 +118,8 @@ pub struct TrialMetrics {
     /// object's crush force.
     pub peak_finger_force: f64,
     pub crushed: bool,
+    /// The stage of the script (as in `lost_during`) in which that peak force was pressed.
+    pub peak_force_during: String,
     /// Slip events of the controller (Lift & Hold).
     pub slips_detected: u32,
     /// The largest displacement of the object in the hand during the carry and hold (m), and
@@ -261,6 +267,10 @@ struct Monitor {
     carry_motion: f64,
     carrying: bool,
     lost: bool,
+    /// The script's stage at this step ([`Script::stage_label`]) and where `lost` was first set.
+    stage: &'static str,
+    lost_during: Option<&'static str>,
+    peak_stage: &'static str,
     true_contact: Option<f64>,
     peak_impact: f64,
     peak_finger: f64,
@@ -317,6 +327,9 @@ impl Monitor {
         let object = sim.object_pose()?;
         sim.forces_on_object(&mut self.fingers);
         self.crush.push(&self.fingers);
+        if self.crush.peak > self.peak_finger {
+            self.peak_stage = self.stage;
+        }
         self.peak_finger = self.crush.peak;
         if self.true_contact.is_none() && sim.object_surface_force(1) > 0.0 {
             self.true_contact = Some(t);
@@ -334,11 +347,9 @@ impl Monitor {
                 if self.carrying {
                     self.carry_motion = self.carry_motion.max(moved);
                 }
-                if moved > cfg.drop_distance {
+                if moved > cfg.drop_distance || (self.picked && sim.object_surface_force(0) > 0.0) {
                     self.lost = true;
-                }
-                if self.picked && sim.object_surface_force(0) > 0.0 {
-                    self.lost = true;
+                    self.lost_during.get_or_insert(self.stage);
                 }
             }
         }
@@ -413,9 +424,11 @@ pub fn run_trial(
         setup: *setup,
         picked: false,
         dropped: false,
+        lost_during: None,
         released_early: false,
         peak_finger_force: 0.0,
         crushed: false,
+        peak_force_during: String::new(),
         slips_detected: 0,
         in_hand_motion: 0.0,
         slipped: false,
@@ -465,6 +478,9 @@ pub fn run_trial(
         carry_motion: 0.0,
         carrying: false,
         lost: false,
+        stage: "grasp",
+        lost_during: None,
+        peak_stage: "grasp",
         true_contact: None,
         peak_impact: 0.0,
         peak_finger: 0.0,
@@ -520,9 +536,14 @@ pub fn run_trial(
         setup: *setup,
         picked: monitor.picked,
         dropped: monitor.picked && monitor.lost,
+        lost_during: monitor
+            .lost_during
+            .filter(|_| monitor.picked)
+            .map(str::to_owned),
         released_early,
         peak_finger_force: monitor.peak_finger,
         crushed: object.crush_force.is_some_and(|c| monitor.peak_finger > c),
+        peak_force_during: monitor.peak_stage.into(),
         slips_detected: slips,
         in_hand_motion: monitor.carry_motion,
         slipped: monitor.carry_motion > cfg.slip_distance,
@@ -564,6 +585,7 @@ impl Script<'_> {
             let t = sim.time();
             self.wrist = self.wrist_at(t);
             sim.set_wrist_target(&palm_down(self.wrist, self.setup.hand_yaw));
+            m.stage = self.stage_label(t);
             let (force, torque) = self.disturbance(t);
             if let Err(e) = sim.set_object_wrench(force, torque) {
                 self.fail(e);
@@ -738,6 +760,30 @@ impl Script<'_> {
             Stage::Lowering { descent, .. } => descent.at(t),
             Stage::Retreating { up } => up.at(t),
             _ => self.wrist,
+        }
+    }
+
+    /// The stage at time `t` as a word for [`TrialMetrics::lost_during`].
+    fn stage_label(&self, t: f64) -> &'static str {
+        match self.stage {
+            Stage::Grasping { .. } => "grasp",
+            Stage::ToHold { lift, .. } if t < lift.end() => "lift",
+            Stage::ToHold { .. } => "carry",
+            Stage::Holding { since } => {
+                let (k, p) = (&self.cfg.knock, &self.cfg.pull);
+                let dt = t - since;
+                if dt >= k.at && dt < p.at {
+                    "knock"
+                } else if dt >= p.at && dt < p.at + p.duration {
+                    "pull"
+                } else {
+                    "hold"
+                }
+            }
+            Stage::ToPlatform { .. } => "to_platform",
+            Stage::Lowering { .. } => "lowering",
+            Stage::Releasing | Stage::Retreating { .. } | Stage::Settling { .. } => "release",
+            Stage::Finished => "finished",
         }
     }
 

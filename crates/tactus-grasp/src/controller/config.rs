@@ -7,12 +7,15 @@
 //! [`tactus_core::SensorScale::to_counts`] (rounding and saturating as the hardware does) and
 //! works in counts throughout, so Table 2.1's numbers are used exactly as printed. On a hand
 //! whose sensor counts mean something else the constants must be retuned.
-//! Accelerations are in m/s^2 times [`Sensing::accel_scale`] (the thesis does not give the
-//! unit of `eps_a`; see that field).
+//! Accelerations are in m/s^2 times [`Sensing::accel_scale`], by default in g (the thesis does
+//! not give the unit of `eps_a`; see that field).
 use serde::{Deserialize, Serialize};
 
 use crate::error::GraspError;
 use crate::filters::{Band, check_band};
+
+/// Standard gravity (m/s^2), the unit Tactus reads `eps_a` in (see [`Sensing::accel_scale`]).
+pub const STANDARD_GRAVITY: f64 = 9.80665;
 
 /// Paper 003, Table 2.1, in the table's order. Pressures in sensor counts.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -84,10 +87,19 @@ pub struct Sensing {
     /// the lowest cutoff of experiment B, is the default that works at 20 Hz.
     pub accel_highpass_hz: f64,
     /// Factor from m/s^2 to the unit of `eps_a`. The thesis gives `eps_a = 0.008` without a
-    /// unit and read the TakkTile 2's palm accelerometer through the packet slot of its
-    /// quaternion; 1.0 takes `eps_a` in m/s^2. If that slot scaled raw BNO055 values the way it
-    /// scales a quaternion (2^14 counts per unit, 100 counts per m/s^2), a unit would be
-    /// 163.84 m/s^2 and this factor 1/163.84 (then `eps_a` is about 1.3 m/s^2).
+    /// unit. Tactus reads it in g (the default, 1/9.80665: `eps_a` = 0.078 m/s^2), because in
+    /// m/s^2 the threshold lies below the TakkTile 2's own accelerometer noise (BNO055: 150
+    /// ug/sqrt(Hz), 0.0116 m/s^2 a sample and axis at its 62.5 Hz bandwidth; the high-passed
+    /// norm over three axes is about 0.02 m/s^2), so every Replace would end at its first
+    /// sample, before any touch-down; the thesis's detector evidently did not. Measured on the
+    /// pick-and-place table (seed 1, 50 pringles cans, the improved controller, whose detector
+    /// waits out the first 0.15 s of Replace): read in m/s^2 it let go early in 88% of trials
+    /// and placed 2% successfully, read in g 4% and 86%. (The faithful detector, which does not
+    /// wait, fires on the arm's own start of descent in either unit: 0.25 m/s^2 = 0.025 g.)
+    /// 1.0 takes `eps_a` in m/s^2. (The thesis read the accelerometer through
+    /// the packet slot of the BNO055's quaternion; if that slot scaled raw values as it scales
+    /// a quaternion, 2^14 counts a unit and 100 counts per m/s^2, this factor would be
+    /// 1/163.84 and `eps_a` about 1.3 m/s^2.)
     pub accel_scale: f64,
     /// Contact threshold of Close, on the low-passed per-finger maximum (counts). The thesis
     /// stops a finger when any sensor "has passed some nontrivial threshold set in the code
@@ -110,7 +122,7 @@ impl Default for Sensing {
             pressure_highpass_hz: 5.0,
             pressure_bandpass_hz: [1.0, 5.0],
             accel_highpass_hz: 5.0,
-            accel_scale: 1.0,
+            accel_scale: 1.0 / STANDARD_GRAVITY,
             contact_threshold: 20.0,
             history_s: 5.0,
             limit_tolerance: 0.05,

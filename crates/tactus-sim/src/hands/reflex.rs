@@ -158,12 +158,15 @@ impl HandModel {
             accelerometer,
             // Paper 003, section 3.1: the hand's messages arrive at 20 Hz at most.
             sensor_rate_hz: 20.0,
-            // The Dynamixel MX-28 position servo, in joint-equivalent units (see the MJCF). Its
-            // stiffness is not published for the ReFlex; 0.5 N m/rad (the full 0.5 N m at one
-            // radian of error) is a compliant servo, chosen so that paper 003's proportional law
-            // is not a bang-bang loop: with a stiffer servo (4 N m/rad was tried) one cycle's
-            // correction at Table 2.1's K_F swings a sensor from zero to saturation and back.
-            // Critically damped with the spool's armature and the finger's inertia.
+            // The Dynamixel MX-28 position servo, in joint-equivalent units (see the MJCF; its
+            // torque is capped at the MX-28's 2.5 N m stall torque there). Its stiffness is not
+            // published for the ReFlex; 0.5 N m/rad is a compliant servo, set by what Table 2.1's
+            // gain implies: the thesis tuned K_F = 0.0036 rad a count on the real hand, so its
+            // loop gain (K_F times counts per radian of command) was below about 2, which at
+            // 0.02 N a count and a 60 mm lever is about 0.5 N m/rad. With a stiffer servo
+            // (4 N m/rad was tried) one cycle's correction at that K_F swings a sensor from zero
+            // to saturation and back. Critically damped with the spool's armature and the
+            // finger's inertia.
             servo_kp: 0.5,
             servo_kd: 0.03,
             // Pinch: fingers 1 and 2 turned to face each other, the thumb held open.

@@ -1,0 +1,64 @@
+//! `tactus control table --improved-config`: a user's own controller file replaces the improved
+//! one beside the faithful controller, and a bad file is refused naming the key.
+use std::process::{Command, Output};
+
+fn tactus(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_tactus"))
+        .args(args)
+        .output()
+        .expect("tactus runs")
+}
+
+#[test]
+fn a_users_controller_file_replaces_the_improved_one() {
+    let dir = tempfile::tempdir().unwrap();
+    // The faithful controller's own settings, under the improved one's label: both rows of the
+    // table must then agree trial for trial.
+    let mine = dir.path().join("mine.toml");
+    std::fs::write(&mine, "[table_2_1]\nk_f = 0.0036\n").unwrap();
+    let out = dir.path().join("out");
+    let o = tactus(&[
+        "control",
+        "table",
+        "--trials",
+        "1",
+        "--objects",
+        "paper_cup",
+        "--improved-config",
+        mine.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let csv = std::fs::read_to_string(out.join("pick_place_trials.csv")).unwrap();
+    let rows: Vec<&str> = csv.lines().skip(1).collect();
+    assert_eq!(rows.len(), 2, "{csv}");
+    let tail = |row: &str| {
+        row.split_once(',')
+            .unwrap()
+            .1
+            .split_once(',')
+            .unwrap()
+            .1
+            .to_string()
+    };
+    assert!(rows[0].starts_with("paper_cup,faithful,"));
+    assert!(rows[1].starts_with("paper_cup,improved,"));
+    assert_eq!(tail(rows[0]), tail(rows[1]), "{csv}");
+
+    let bad = dir.path().join("bad.toml");
+    std::fs::write(&bad, "[table_2_1]\nk_f = -1.0\n").unwrap();
+    let o = tactus(&[
+        "control",
+        "table",
+        "--trials",
+        "1",
+        "--improved-config",
+        bad.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("k_f"), "{err}");
+}
