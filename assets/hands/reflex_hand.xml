@@ -75,7 +75,9 @@
 
   The wrist: `reflex_palm` hangs on a free joint, welded to the mocap body `wrist_target`
   (an arm's stiff position servo, its compliance set by the weld's solref). Every hand body is
-  gravity-compensated, as an arm controller would do.
+  gravity-compensated, as an arm controller would do. The pick-and-place scenario switches the
+  weld off and holds the palm by a Cartesian impedance instead (tactus-sim wrist.rs: the KUKA
+  LBR4+ of paper 003 at 5000 N/m), because against an obstacle the weld barely yields.
 -->
 <mujoco model="reflex_hand">
   <compiler angle="radian" autolimits="true"/>

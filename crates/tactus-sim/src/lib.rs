@@ -12,6 +12,7 @@ pub mod scene;
 pub mod sim_hand;
 pub mod tactile;
 pub mod trial;
+pub mod wrist;
 
 use std::path::PathBuf;
 
@@ -22,6 +23,7 @@ pub use mjcf::Surface;
 pub use scene::Scene;
 pub use sim_hand::{SensorNoise, SimHand};
 pub use trial::{TrialConfig, TrialSpec, run_trial};
+pub use wrist::WristImpedance;
 
 /// Re-export of the MuJoCo binding, for protocols that reach into the physics.
 pub use mujoco_rs;

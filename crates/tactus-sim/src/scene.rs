@@ -3,7 +3,7 @@
 //! trial runs on its own `MjData`.
 use std::sync::Arc;
 
-use mujoco_rs::prelude::{MjData, MjModel, MjtObjBase};
+use mujoco_rs::prelude::{MjData, MjModel, MjtEq, MjtObjBase};
 use tactus_core::{ActuatorSpec, HandSpec, JointSpec, TactileLayout};
 
 use crate::catalog::ObjectSpec;
@@ -45,6 +45,9 @@ pub struct SceneIndex {
     pub wrist_qpos: usize,
     pub wrist_dof: usize,
     pub mocap: usize,
+    /// The weld equality holding the palm to the mocap target, if the hand has one (switched
+    /// off when the wrist is an impedance, see [`crate::wrist`]).
+    pub wrist_weld: Option<usize>,
     pub object: Option<ObjectIndex>,
     pub motors: Vec<MotorIndex>,
     /// (qpos, dof) of each sensed joint.
@@ -184,6 +187,12 @@ impl Scene {
             kind: "mocap body",
             name: hand.wrist_target.into(),
         })?;
+        let (target_id, palm_id) = (target as i32, palm_body as i32);
+        let wrist_weld = (0..m.eq_type().len()).find(|&e| {
+            let pair = (m.eq_obj1id()[e], m.eq_obj2id()[e]);
+            m.eq_type()[e] == MjtEq::mjEQ_WELD
+                && (pair == (target_id, palm_id) || pair == (palm_id, target_id))
+        });
         let mut motors = Vec::with_capacity(hand.motors.len());
         for motor in &hand.motors {
             let actuator = find(MjtObjBase::mjOBJ_ACTUATOR, "actuator", motor.name)?;
@@ -279,6 +288,7 @@ impl Scene {
             wrist_qpos,
             wrist_dof,
             mocap,
+            wrist_weld,
             object,
             motors,
             joints,

@@ -24,6 +24,7 @@ use tactus_core::{CommandMode, CoreError, Hand, HandCommand, HandReading, HandSp
 use crate::error::SimError;
 use crate::scene::{Data, Scene};
 use crate::tactile::{TactileParams, TactileReader};
+use crate::wrist::{PalmState, WristImpedance, WristLaw};
 
 /// Noise of the simulated sensors: standard deviations of independent Gaussian noise on every
 /// sample. Defaults are noiseless.
@@ -80,6 +81,8 @@ pub struct SimHand {
     sampler: Option<Sampler>,
     noise: SensorNoise,
     rng: ChaCha8Rng,
+    /// The arm's Cartesian impedance at the wrist, when it replaces the weld.
+    wrist: Option<WristLaw>,
 }
 
 impl SimHand {
@@ -105,7 +108,74 @@ impl SimHand {
             sampler: None,
             noise: SensorNoise::default(),
             rng: ChaCha8Rng::seed_from_u64(0),
+            wrist: None,
         }
+    }
+
+    /// Holds the wrist by a Cartesian impedance instead of the MJCF's weld (see
+    /// [`crate::wrist`]), or by the weld again with `None`. Refused for a hand without a wrist
+    /// weld to replace, or an impedance that is not positive.
+    pub fn set_wrist_impedance(&mut self, w: Option<WristImpedance>) -> Result<(), SimError> {
+        let weld = self
+            .scene
+            .index
+            .wrist_weld
+            .ok_or_else(|| SimError::Config {
+                what: "wrist impedance".into(),
+                reason: format!(
+                    "hand {} has no weld between its palm and the wrist target",
+                    self.scene.hand.name
+                ),
+            })?;
+        self.wrist = match w {
+            Some(w) => {
+                w.validate()?;
+                let m = &self.scene.model;
+                let palm = self.scene.index.palm_body;
+                let inertia = m.body_inertia()[palm].iter().copied().fold(0.0, f64::max);
+                Some(WristLaw::new(
+                    &w,
+                    m.body_subtreemass()[palm],
+                    inertia,
+                    Vector3::from(m.body_ipos()[palm]),
+                ))
+            }
+            None => None,
+        };
+        self.data.eq_active_mut()[weld] = self.wrist.is_none();
+        if self.wrist.is_none() {
+            self.data.xfrc_applied_mut()[self.scene.index.palm_body] = [0.0; 6];
+        }
+        Ok(())
+    }
+
+    /// The impedance's wrench on the palm for the current state and target.
+    fn apply_wrist_impedance(&mut self) {
+        let Some(law) = self.wrist else {
+            return;
+        };
+        let idx = &self.scene.index;
+        let (palm, da) = (idx.palm_body, idx.wrist_dof);
+        let pose = body_pose(&self.data, palm);
+        let q = pose.orientation();
+        let v = &self.data.qvel()[da..da + 6];
+        let state = PalmState {
+            com: Vector3::from(self.data.xipos()[palm]),
+            orientation: q,
+            origin_velocity: Vector3::new(v[0], v[1], v[2]),
+            // A free joint's angular velocity is in the body's frame.
+            angular_velocity: q * Vector3::new(v[3], v[4], v[5]),
+            origin: pose.position(),
+        };
+        let mocap = idx.mocap;
+        let target_position = Vector3::from(self.data.mocap_pos()[mocap]);
+        let t = self.data.mocap_quat()[mocap];
+        let target_orientation =
+            UnitQuaternion::from_quaternion(Quaternion::new(t[0], t[1], t[2], t[3]));
+        let (f, tq) = law.wrench(target_position, target_orientation, &state);
+        let w = &mut self.data.xfrc_applied_mut()[palm];
+        w[..3].copy_from_slice(&f);
+        w[3..].copy_from_slice(&tq);
     }
 
     /// Samples the sensors at `rate_hz` (sample and hold, see the module doc), or live when
@@ -200,6 +270,9 @@ impl SimHand {
     /// Back to the scene's initial state, motors holding position 0.
     pub fn reset(&mut self) {
         self.data.reset();
+        if let Some(weld) = self.scene.index.wrist_weld {
+            self.data.eq_active_mut()[weld] = self.wrist.is_none();
+        }
         self.command = HandCommand::for_spec(&self.scene.spec);
         self.targets.iter_mut().for_each(|t| *t = 0.0);
         if let Some(s) = self.sampler.as_mut() {
@@ -299,6 +372,7 @@ impl SimHand {
             };
             self.data.ctrl_mut()[m.actuator] = u.clamp(m.torque[0], m.torque[1]);
         }
+        self.apply_wrist_impedance();
         self.data.step();
         if self.sampler.is_some() {
             self.sample_if_due();

@@ -287,3 +287,56 @@ fn sampled_sensors_hold_each_sample_for_the_period() {
         assert!((w[1] - w[0] - 0.05).abs() < 1e-6, "{stamps:?}");
     }
 }
+
+/// The wrist as a Cartesian impedance (the KUKA LBR4+ of paper 003): the palm springs to a
+/// target 10 mm away, damped (settled within 0.5 mm after a second, overshooting by under 1 mm
+/// at a damping ratio of 0.7); pressed 2 mm into the table it pushes with the spring's 10 N,
+/// where the weld it replaces (and which comes back when it is switched off) pushes with far
+/// more; a negative stiffness is refused.
+#[test]
+fn an_impedance_wrist_springs_to_its_target_and_yields_to_the_table() {
+    let mut sim = hand("reflex2", None);
+    sim.set_wrist_impedance(Some(tactus_sim::WristImpedance::default()))
+        .unwrap();
+    sim.reset();
+    sim.teleport_wrist(&palm_down(0.5));
+    sim.step_for(0.2);
+    let start = sim.palm_pose().position().z;
+    assert!((start - 0.5).abs() < 5e-4, "rest at {start}");
+    sim.set_wrist_target(&palm_down(0.51));
+    let mut highest = f64::MIN;
+    for _ in 0..500 {
+        sim.step();
+        highest = highest.max(sim.palm_pose().position().z);
+    }
+    let end = sim.palm_pose().position().z;
+    assert!((end - 0.51).abs() < 5e-4, "settled at {end}");
+    assert!(highest < 0.511, "overshoot to {highest}");
+
+    // Lower the open hand until it touches the table, then ask for 2 mm more.
+    let press = |sim: &mut SimHand| {
+        let mut z = 0.2;
+        sim.teleport_wrist(&palm_down(z));
+        while !sim.hand_touches_surface() && z > 0.0 {
+            z -= 0.0002;
+            sim.set_wrist_target(&palm_down(z));
+            sim.step();
+        }
+        // 2 mm below where the palm is (a moving spring lags its target).
+        let touched = sim.palm_pose().position().z;
+        sim.set_wrist_target(&palm_down(touched - 0.002));
+        sim.step_for(0.5);
+        geom_force(sim, "table")
+    };
+    let soft = press(&mut sim);
+    assert!((soft - 10.0).abs() < 3.0, "impedance pushes {soft} N");
+    sim.set_wrist_impedance(None).unwrap();
+    sim.reset();
+    let stiff = press(&mut sim);
+    assert!(stiff > 10.0 * soft, "weld pushes {stiff} N");
+    let bad = tactus_sim::WristImpedance {
+        stiffness: -1.0,
+        ..Default::default()
+    };
+    assert!(sim.set_wrist_impedance(Some(bad)).is_err());
+}

@@ -1,7 +1,7 @@
 //! The pick-and-place scenario's parameters (defaults in `configs/pick_place.toml`).
 use serde::{Deserialize, Serialize};
 use tactus_sim::tactile::TactileParams;
-use tactus_sim::{SensorNoise, Surface};
+use tactus_sim::{SensorNoise, Surface, WristImpedance};
 
 use crate::error::ExperimentError;
 
@@ -53,6 +53,14 @@ pub struct PickPlaceConfig {
     /// Sensor noise: about one count on each TakkTile sensor (0.02 N), and the BNO055's
     /// accelerometer noise density (150 ug/sqrt(Hz)) over its 62.5 Hz bandwidth, 0.0116 m/s^2.
     pub noise: SensorNoise,
+    /// How the arm holds the wrist: a Cartesian impedance, by default the KUKA LBR4+ of paper
+    /// 003 at its stiffest (5000 N/m, 300 N m/rad, damping ratio 0.7; see
+    /// [`tactus_sim::wrist`]). The MJCF's weld (`wrist_weld`), an arm in stiff position
+    /// control, pressed a can that had slid up against the knuckles onto the platform with
+    /// 1.3 kN in the 50 ms the controller took to report the touch-down.
+    pub wrist: WristImpedance,
+    /// True: the MJCF's weld instead of `wrist` (the arm in stiff position control).
+    pub wrist_weld: bool,
     /// The second surface the object is placed on.
     pub platform: Surface,
     /// The object is placed uniformly within +/- this of the table centre in x and y (m) ...
@@ -155,6 +163,8 @@ impl Default for PickPlaceConfig {
                 tactile_sigma: 0.02,
                 accel_sigma: 0.0116,
             },
+            wrist: WristImpedance::default(),
+            wrist_weld: false,
             platform: Surface {
                 name: "platform".into(),
                 size: [0.2, 0.2, 0.08],
@@ -297,6 +307,7 @@ impl PickPlaceConfig {
             .validate()
             .map_err(|r| ExperimentError::Params(format!("pick and place platform: {r}")))?;
         self.noise.validate()?;
+        self.wrist.validate()?;
         Ok(())
     }
 

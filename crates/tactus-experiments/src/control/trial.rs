@@ -376,6 +376,7 @@ pub(crate) fn prepare(
     sim.set_sampling(Some(cfg.sensor_rate_hz))?;
     sim.set_noise(cfg.noise, setup.noise_seed)?;
     let object = &world.object;
+    sim.set_wrist_impedance((!cfg.wrist_weld).then_some(cfg.wrist))?;
     sim.reset();
     let heading = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), setup.object_heading);
     let rest = object.resting_pose(heading, setup.object_xy[0], setup.object_xy[1], 0.0);

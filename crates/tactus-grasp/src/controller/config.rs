@@ -93,8 +93,8 @@ pub struct Sensing {
     /// norm over three axes is about 0.02 m/s^2), so every Replace would end at its first
     /// sample, before any touch-down; the thesis's detector evidently did not. Measured on the
     /// pick-and-place table (seed 1, 50 pringles cans, the improved controller, whose detector
-    /// waits out the first 0.15 s of Replace): read in m/s^2 it let go early in 88% of trials
-    /// and placed 2% successfully, read in g 4% and 86%. (The faithful detector, which does not
+    /// waits out the first 0.15 s of Replace): read in m/s^2 it let go early in 92% of trials
+    /// and placed none successfully, read in g 8% and 84%. (The faithful detector, which does not
     /// wait, fires on the arm's own start of descent in either unit: 0.25 m/s^2 = 0.025 g.)
     /// 1.0 takes `eps_a` in m/s^2. (The thesis read the accelerometer through
     /// the packet slot of the BNO055's quaternion; if that slot scaled raw values as it scales
