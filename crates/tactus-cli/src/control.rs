@@ -272,6 +272,10 @@ fn table(
     std::fs::write(&per_trial, trials_csv(&results))
         .with_context(|| format!("cannot write {}", per_trial.display()))?;
     print_table(&t);
+    print_table(&control::stages_table(
+        "Where the trials went wrong",
+        &results,
+    )?);
     println!(
         "{} trials in {:.0} s; wrote {} and {}",
         results.len(),

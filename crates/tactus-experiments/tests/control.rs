@@ -142,6 +142,21 @@ fn the_improved_controller_places_the_can_the_faithful_one_drops() {
             assert!(stages.contains(&stage.as_str()), "{m:?}");
         }
     }
+    // The stages table counts each lost object once, in its stage.
+    let t = control::stages_table("stages", &results).unwrap();
+    let text = t.to_terminal();
+    assert_eq!(text.matches("pringles_can").count(), 2, "{text}");
+    let dropped = results.iter().filter(|m| m.dropped).count();
+    let lost: usize = control::metrics::STAGES
+        .iter()
+        .map(|s| {
+            results
+                .iter()
+                .filter(|m| m.lost_during.as_deref() == Some(s))
+                .count()
+        })
+        .sum();
+    assert_eq!(lost, dropped);
     assert!(faithful.iter().all(|m| !m.success()), "{faithful:?}");
     let placed = improved.iter().filter(|m| m.success()).count();
     assert!(placed >= 3, "improved placed {placed} of 4: {improved:?}");

@@ -80,25 +80,94 @@ impl ClassSummary {
     }
 }
 
-/// Splits `results` by (object, controller), in order of first appearance, and summarises each.
-pub fn summaries(results: &[TrialMetrics]) -> Vec<ClassSummary> {
-    let mut keys: Vec<(String, String)> = Vec::new();
+/// `results` split by (object, controller), in order of first appearance.
+fn groups(results: &[TrialMetrics]) -> Vec<Vec<&TrialMetrics>> {
+    let mut keys: Vec<(&str, &str)> = Vec::new();
     for r in results {
-        let k = (r.object.clone(), r.controller.clone());
+        let k = (r.object.as_str(), r.controller.as_str());
         if !keys.contains(&k) {
             keys.push(k);
         }
     }
     keys.iter()
-        .map(|(o, c)| {
-            let group: Vec<TrialMetrics> = results
+        .map(|&(o, c)| {
+            results
                 .iter()
-                .filter(|r| &r.object == o && &r.controller == c)
-                .cloned()
-                .collect();
-            ClassSummary::of(&group)
+                .filter(|r| r.object == o && r.controller == c)
+                .collect()
         })
         .collect()
+}
+
+/// Splits `results` by (object, controller), in order of first appearance, and summarises each.
+pub fn summaries(results: &[TrialMetrics]) -> Vec<ClassSummary> {
+    groups(results)
+        .into_iter()
+        .map(|g| ClassSummary::of(&g.into_iter().cloned().collect::<Vec<_>>()))
+        .collect()
+}
+
+/// Stages of the arm's script, in order, as [`TrialMetrics::lost_during`] names them.
+pub const STAGES: [&str; 8] = [
+    "lift",
+    "carry",
+    "knock",
+    "pull",
+    "hold",
+    "to_platform",
+    "lowering",
+    "release",
+];
+
+/// Where the trials went wrong, one row per object and controller: how many picked objects
+/// were lost in each stage of the script, and in which stages the crushed ones took their peak
+/// finger force.
+pub fn stages_table(title: &str, results: &[TrialMetrics]) -> Result<Table, ExperimentError> {
+    let lost = STAGES[..7].iter().map(|s| format!("lost: {s}"));
+    let columns: Vec<String> = ["object", "controller", "picked"]
+        .into_iter()
+        .map(String::from)
+        .chain(lost)
+        .chain(["crushed (peak force in)".to_string()])
+        .collect();
+    let mut t = Table::new(title, columns).with_note(
+        "Counts of trials. Lost: the object left the hand (moved 4 cm in it, or touched the \
+         table again) in that stage. Crushed: the stages in which the crushed objects met their \
+         peak finger force (release: unloading, opening and the retreat).",
+    );
+    for g in groups(results) {
+        let ok: Vec<&&TrialMetrics> = g.iter().filter(|t| t.failure.is_none()).collect();
+        let mut row = vec![
+            Cell::text(&g[0].object),
+            Cell::text(&g[0].controller),
+            Cell::int(ok.iter().filter(|t| t.picked).count() as i64),
+        ];
+        for stage in &STAGES[..7] {
+            let n = ok
+                .iter()
+                .filter(|t| t.lost_during.as_deref() == Some(stage))
+                .count();
+            row.push(Cell::int(n as i64));
+        }
+        let crushed: Vec<String> = ["grasp"]
+            .iter()
+            .chain(&STAGES)
+            .filter_map(|stage| {
+                let n = ok
+                    .iter()
+                    .filter(|t| t.crushed && t.peak_force_during == *stage)
+                    .count();
+                (n > 0).then(|| format!("{stage} {n}"))
+            })
+            .collect();
+        row.push(if crushed.is_empty() {
+            Cell::missing()
+        } else {
+            Cell::text(crushed.join(", "))
+        });
+        t.push_row(row)?;
+    }
+    Ok(t)
 }
 
 /// The pick-and-place table: one row per object and controller, shares of the trials that ran.

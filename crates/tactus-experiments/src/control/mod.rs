@@ -24,7 +24,7 @@ use tactus_sim::mjcf::WorldOptions;
 use tactus_sim::{Catalog, HandModel, Scene};
 
 pub use config::PickPlaceConfig;
-pub use metrics::{ClassSummary, summaries, summary_csv, table, trials_csv};
+pub use metrics::{ClassSummary, stages_table, summaries, summary_csv, table, trials_csv};
 pub use trial::{TrialMetrics, TrialSetup, World, run_trial};
 
 use crate::demo::{Budget, DemoContext};
@@ -255,6 +255,10 @@ pub fn demo(ctx: &DemoContext, report: &mut Report) -> Result<(), ExperimentErro
          table` for the full 50 trials per class.",
     );
     s.table(t);
+    s.table(stages_table(
+        "Where the pick-and-place trials went wrong",
+        &results,
+    )?);
     for (f, caption) in &figures {
         s.figure(f, caption.clone());
     }
