@@ -178,6 +178,10 @@ fn bad_scenarios_are_refused() {
     assert!(control::world(&catalog, &cfg, "no_such_object").is_err());
     let e = PickPlaceConfig::from_toml("sensor_rate_hz = -1.0").unwrap_err();
     assert!(e.to_string().contains("sensor_rate_hz"), "{e}");
+    let e = PickPlaceConfig::from_toml("wrist = { stiffness = 0.0 }").unwrap_err();
+    assert!(e.to_string().contains("stiffness"), "{e}");
+    let e = PickPlaceConfig::from_toml("wrist = { stifness = 5000.0 }").unwrap_err();
+    assert!(e.to_string().contains("stifness"), "{e}");
 }
 
 #[test]
