@@ -121,25 +121,13 @@ fn the_improved_controller_places_the_can_the_faithful_one_drops() {
     )
     .unwrap();
     let (faithful, improved) = results.split_at(4);
-    let stages = [
-        "grasp",
-        "lift",
-        "carry",
-        "knock",
-        "pull",
-        "hold",
-        "to_platform",
-        "lowering",
-    ];
+    let known = |s: &str| s == "grasp" || control::metrics::STAGES.contains(&s);
     for m in &results {
         assert!(m.failure.is_none(), "{m:?}");
-        assert!(
-            stages.contains(&m.peak_force_during.as_str()) || m.peak_force_during == "release",
-            "{m:?}"
-        );
+        assert!(known(&m.peak_force_during), "{m:?}");
         assert_eq!(m.dropped, m.lost_during.is_some(), "{m:?}");
         if let Some(stage) = &m.lost_during {
-            assert!(stages.contains(&stage.as_str()), "{m:?}");
+            assert!(known(stage), "{m:?}");
         }
     }
     // The stages table counts each lost object once, in its stage.
