@@ -255,15 +255,15 @@ fn table(
         controllers[1].1 = controller_file(p, cfg.sensor_rate_hz)?;
     }
     let started = std::time::Instant::now();
-    let (results, rows, t) = control::measure(
-        &catalog,
-        &cfg,
-        &objects,
-        &controllers,
+    let (results, rows, t) = control::Batch {
+        catalog: &catalog,
+        cfg: &cfg,
+        objects: &objects,
+        controllers: &controllers,
         trials,
         seed,
-        &Bars::default(),
-    )?;
+    }
+    .measure(&Bars::default())?;
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
     let summary = out.join("pick_place_summary.csv");
     let per_trial = out.join("pick_place_trials.csv");

@@ -85,7 +85,16 @@ fn the_table_is_the_same_on_one_or_two_threads() {
             .build()
             .unwrap()
             .install(|| {
-                control::run(&catalog, &cfg, &["paper_cup"], &controllers, 2, 11, &Silent).unwrap()
+                control::Batch {
+                    catalog: &catalog,
+                    cfg: &cfg,
+                    objects: &["paper_cup"],
+                    controllers: &controllers,
+                    trials: 2,
+                    seed: 11,
+                }
+                .run(&Silent)
+                .unwrap()
             })
     };
     let one = run(1);
@@ -110,24 +119,32 @@ fn the_table_is_the_same_on_one_or_two_threads() {
 fn the_improved_controller_places_the_can_the_faithful_one_drops() {
     let catalog = Catalog::default_catalog().unwrap();
     let cfg = PickPlaceConfig::default();
-    let results = control::run(
-        &catalog,
-        &cfg,
-        &["pringles_can"],
-        &control::both_controllers(cfg.sensor_rate_hz),
-        4,
-        1,
-        &Silent,
-    )
+    let results = control::Batch {
+        catalog: &catalog,
+        cfg: &cfg,
+        objects: &["pringles_can"],
+        controllers: &control::both_controllers(cfg.sensor_rate_hz),
+        trials: 4,
+        seed: 1,
+    }
+    .run(&Silent)
     .unwrap();
     let (faithful, improved) = results.split_at(4);
-    let known = |s: &str| s == "grasp" || control::metrics::STAGES.contains(&s);
+    use control::ScriptStage;
     for m in &results {
         assert!(m.failure.is_none(), "{m:?}");
-        assert!(known(&m.peak_force_during), "{m:?}");
+        // The peak force is pressed while the hand holds the object, never after the script.
+        assert_ne!(m.peak_force_during, ScriptStage::Finished, "{m:?}");
         assert_eq!(m.dropped, m.lost_during.is_some(), "{m:?}");
-        if let Some(stage) = &m.lost_during {
-            assert!(known(stage), "{m:?}");
+        // A picked object is lost between the lift and the touch-down.
+        if let Some(stage) = m.lost_during {
+            assert!(
+                !matches!(
+                    stage,
+                    ScriptStage::Grasp | ScriptStage::Release | ScriptStage::Finished
+                ),
+                "{m:?}"
+            );
         }
     }
     // The stages table counts each lost object once, in its stage.
@@ -135,14 +152,9 @@ fn the_improved_controller_places_the_can_the_faithful_one_drops() {
     let text = t.to_terminal();
     assert_eq!(text.matches("pringles_can").count(), 2, "{text}");
     let dropped = results.iter().filter(|m| m.dropped).count();
-    let lost: usize = control::metrics::STAGES
+    let lost: usize = ScriptStage::ALL
         .iter()
-        .map(|s| {
-            results
-                .iter()
-                .filter(|m| m.lost_during.as_deref() == Some(s))
-                .count()
-        })
+        .map(|&s| results.iter().filter(|m| m.lost_during == Some(s)).count())
         .sum();
     assert_eq!(lost, dropped);
     assert!(faithful.iter().all(|m| !m.success()), "{faithful:?}");
@@ -166,10 +178,14 @@ fn bad_scenarios_are_refused() {
     assert!(control::world(&catalog, &cfg, "no_such_object").is_err());
     let e = PickPlaceConfig::from_toml("sensor_rate_hz = -1.0").unwrap_err();
     assert!(e.to_string().contains("sensor_rate_hz"), "{e}");
-    let e = PickPlaceConfig::from_toml("wrist = { stiffness = 0.0 }").unwrap_err();
+    let e = PickPlaceConfig::from_toml("wrist = { kind = \"impedance\", stiffness = 0.0 }")
+        .unwrap_err();
     assert!(e.to_string().contains("stiffness"), "{e}");
-    let e = PickPlaceConfig::from_toml("wrist = { stifness = 5000.0 }").unwrap_err();
+    let e = PickPlaceConfig::from_toml("wrist = { kind = \"impedance\", stifness = 5000.0 }")
+        .unwrap_err();
     assert!(e.to_string().contains("stifness"), "{e}");
+    let weld = PickPlaceConfig::from_toml("wrist = { kind = \"weld\" }").unwrap();
+    assert_eq!(weld.wrist.impedance(), None);
 }
 
 #[test]

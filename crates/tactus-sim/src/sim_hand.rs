@@ -169,9 +169,7 @@ impl SimHand {
         };
         let mocap = idx.mocap;
         let target_position = Vector3::from(self.data.mocap_pos()[mocap]);
-        let t = self.data.mocap_quat()[mocap];
-        let target_orientation =
-            UnitQuaternion::from_quaternion(Quaternion::new(t[0], t[1], t[2], t[3]));
+        let target_orientation = unit_quat(self.data.mocap_quat()[mocap]);
         let (f, tq) = law.wrench(target_position, target_orientation, &state);
         let w = &mut self.data.xfrc_applied_mut()[palm];
         w[..3].copy_from_slice(&f);
@@ -580,12 +578,15 @@ fn quat_wxyz(q: &UnitQuaternion<f64>) -> [f64; 4] {
     [q.w, q.i, q.j, q.k]
 }
 
+/// A MuJoCo quaternion (w, x, y, z) as a rotation.
+fn unit_quat(q: [f64; 4]) -> UnitQuaternion<f64> {
+    UnitQuaternion::from_quaternion(Quaternion::new(q[0], q[1], q[2], q[3]))
+}
+
 fn body_pose(data: &Data, body: usize) -> Pose {
-    let p = data.xpos()[body];
-    let q = data.xquat()[body];
     Pose::new(
-        Vector3::from(p),
-        UnitQuaternion::from_quaternion(Quaternion::new(q[0], q[1], q[2], q[3])),
+        Vector3::from(data.xpos()[body]),
+        unit_quat(data.xquat()[body]),
     )
 }
 

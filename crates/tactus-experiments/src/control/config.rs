@@ -53,14 +53,8 @@ pub struct PickPlaceConfig {
     /// Sensor noise: about one count on each TakkTile sensor (0.02 N), and the BNO055's
     /// accelerometer noise density (150 ug/sqrt(Hz)) over its 62.5 Hz bandwidth, 0.0116 m/s^2.
     pub noise: SensorNoise,
-    /// How the arm holds the wrist: a Cartesian impedance, by default the KUKA LBR4+ of paper
-    /// 003 at its stiffest (5000 N/m, 300 N m/rad, damping ratio 0.7; see
-    /// [`tactus_sim::wrist`]). The MJCF's weld (`wrist_weld`), an arm in stiff position
-    /// control, pressed a can that had slid up against the knuckles onto the platform with
-    /// 1.3 kN in the 50 ms the controller took to report the touch-down.
-    pub wrist: WristImpedance,
-    /// True: the MJCF's weld instead of `wrist` (the arm in stiff position control).
-    pub wrist_weld: bool,
+    /// How the arm holds the wrist.
+    pub wrist: Wrist,
     /// The second surface the object is placed on.
     pub platform: Surface,
     /// The object is placed uniformly within +/- this of the table centre in x and y (m) ...
@@ -148,6 +142,29 @@ pub struct PickPlaceConfig {
     pub crush_window: f64,
 }
 
+/// How the arm holds the wrist.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum Wrist {
+    /// The MJCF's weld: an arm in stiff position control. It pressed a can that had slid up
+    /// against the knuckles onto the platform with 1.3 kN in the 50 ms the controller took to
+    /// report the touch-down.
+    Weld,
+    /// A Cartesian impedance (see [`tactus_sim::wrist`]); the default is the KUKA LBR4+ of
+    /// paper 003 at its stiffest (5000 N/m, 300 N m/rad, damping ratio 0.7).
+    Impedance(WristImpedance),
+}
+
+impl Wrist {
+    /// The impedance to hold the wrist by, `None` for the weld.
+    pub fn impedance(self) -> Option<WristImpedance> {
+        match self {
+            Wrist::Weld => None,
+            Wrist::Impedance(w) => Some(w),
+        }
+    }
+}
+
 impl Default for PickPlaceConfig {
     fn default() -> Self {
         Self {
@@ -163,8 +180,7 @@ impl Default for PickPlaceConfig {
                 tactile_sigma: 0.02,
                 accel_sigma: 0.0116,
             },
-            wrist: WristImpedance::default(),
-            wrist_weld: false,
+            wrist: Wrist::Impedance(WristImpedance::default()),
             platform: Surface {
                 name: "platform".into(),
                 size: [0.2, 0.2, 0.08],
@@ -307,7 +323,9 @@ impl PickPlaceConfig {
             .validate()
             .map_err(|r| ExperimentError::Params(format!("pick and place platform: {r}")))?;
         self.noise.validate()?;
-        self.wrist.validate()?;
+        if let Wrist::Impedance(w) = &self.wrist {
+            w.validate()?;
+        }
         Ok(())
     }
 

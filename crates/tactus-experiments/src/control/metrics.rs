@@ -1,7 +1,7 @@
 //! Per-class summaries of pick-and-place trials, and their table.
 use serde::{Deserialize, Serialize};
 
-use super::trial::TrialMetrics;
+use super::trial::{ScriptStage, TrialMetrics};
 use crate::error::ExperimentError;
 use crate::report::{Cell, Table};
 
@@ -46,8 +46,12 @@ fn quantile(mut v: Vec<f64>, q: f64) -> Option<f64> {
 
 impl ClassSummary {
     /// Summarises `trials` (all of one object and one controller).
-    pub fn of(trials: &[TrialMetrics]) -> Self {
-        let ok: Vec<&TrialMetrics> = trials.iter().filter(|t| t.failure.is_none()).collect();
+    pub fn of(trials: &[&TrialMetrics]) -> Self {
+        let ok: Vec<&TrialMetrics> = trials
+            .iter()
+            .copied()
+            .filter(|t| t.failure.is_none())
+            .collect();
         let count = |f: &dyn Fn(&TrialMetrics) -> bool| ok.iter().filter(|t| f(t)).count();
         let delays: Vec<f64> = ok
             .iter()
@@ -103,27 +107,26 @@ fn groups(results: &[TrialMetrics]) -> Vec<Vec<&TrialMetrics>> {
 pub fn summaries(results: &[TrialMetrics]) -> Vec<ClassSummary> {
     groups(results)
         .into_iter()
-        .map(|g| ClassSummary::of(&g.into_iter().cloned().collect::<Vec<_>>()))
+        .map(|g| ClassSummary::of(&g))
         .collect()
 }
 
-/// Stages of the arm's script, in order, as [`TrialMetrics::lost_during`] names them.
-pub const STAGES: [&str; 8] = [
-    "lift",
-    "carry",
-    "knock",
-    "pull",
-    "hold",
-    "to_platform",
-    "lowering",
-    "release",
+/// The stages in which a picked object can be lost: from the lift to the touch-down.
+const LOSS_STAGES: [ScriptStage; 7] = [
+    ScriptStage::Lift,
+    ScriptStage::Carry,
+    ScriptStage::Knock,
+    ScriptStage::Pull,
+    ScriptStage::Hold,
+    ScriptStage::ToPlatform,
+    ScriptStage::Lowering,
 ];
 
 /// Where the trials went wrong, one row per object and controller: how many picked objects
 /// were lost in each stage of the script, and in which stages the crushed ones took their peak
 /// finger force.
 pub fn stages_table(title: &str, results: &[TrialMetrics]) -> Result<Table, ExperimentError> {
-    let lost = STAGES[..7].iter().map(|s| format!("lost: {s}"));
+    let lost = LOSS_STAGES.iter().map(|s| format!("lost: {}", s.name()));
     let columns: Vec<String> = ["object", "controller", "picked"]
         .into_iter()
         .map(String::from)
@@ -142,22 +145,18 @@ pub fn stages_table(title: &str, results: &[TrialMetrics]) -> Result<Table, Expe
             Cell::text(&g[0].controller),
             Cell::int(ok.iter().filter(|t| t.picked).count() as i64),
         ];
-        for stage in &STAGES[..7] {
-            let n = ok
-                .iter()
-                .filter(|t| t.lost_during.as_deref() == Some(stage))
-                .count();
+        for stage in LOSS_STAGES {
+            let n = ok.iter().filter(|t| t.lost_during == Some(stage)).count();
             row.push(Cell::int(n as i64));
         }
-        let crushed: Vec<String> = ["grasp"]
+        let crushed: Vec<String> = ScriptStage::ALL
             .iter()
-            .chain(&STAGES)
-            .filter_map(|stage| {
+            .filter_map(|&stage| {
                 let n = ok
                     .iter()
-                    .filter(|t| t.crushed && t.peak_force_during == *stage)
+                    .filter(|t| t.crushed && t.peak_force_during == stage)
                     .count();
-                (n > 0).then(|| format!("{stage} {n}"))
+                (n > 0).then(|| format!("{} {n}", stage.name()))
             })
             .collect();
         row.push(if crushed.is_empty() {
@@ -302,10 +301,10 @@ pub fn trials_csv(results: &[TrialMetrics]) -> String {
             t.setup.peak_accel,
             t.picked,
             t.dropped,
-            t.lost_during.as_deref().unwrap_or(""),
+            t.lost_during.map_or("", ScriptStage::name),
             t.released_early,
             t.peak_finger_force,
-            t.peak_force_during,
+            t.peak_force_during.name(),
             t.crushed,
             t.slips_detected,
             t.in_hand_motion,

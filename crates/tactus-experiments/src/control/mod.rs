@@ -25,7 +25,7 @@ use tactus_sim::{Catalog, HandModel, Scene};
 
 pub use config::PickPlaceConfig;
 pub use metrics::{ClassSummary, stages_table, summaries, summary_csv, table, trials_csv};
-pub use trial::{TrialMetrics, TrialSetup, World, run_trial};
+pub use trial::{ScriptStage, TrialMetrics, TrialSetup, World, run_trial};
 
 use crate::demo::{Budget, DemoContext};
 use crate::error::ExperimentError;
@@ -94,6 +94,7 @@ impl ControllerKind {
 /// band-pass veto and with `F_des` capped below full scale; reported on seed 1. Measured
 /// trade-off: margins below 3 drop the can (it slides out during the lift before two slip
 /// responses have raised the grip), margins of 1.5 and more crush the paper cup.
+/// `configs/controller_improved.toml` holds the same settings as a file to copy and vary.
 pub fn improved() -> ControllerConfig {
     let mut c = ControllerConfig::tactus();
     c.table_2_1.k_f = IMPROVED_K_F;
@@ -140,67 +141,68 @@ pub fn world(
     })
 }
 
-/// Runs `trials` trials of each object in `objects` with each controller in `controllers`, the
-/// same seeded draws for every controller, in parallel; results in (object, controller, index)
-/// order whatever the number of threads.
-pub fn run(
-    catalog: &Catalog,
-    cfg: &PickPlaceConfig,
-    objects: &[&str],
-    controllers: &[(String, ControllerConfig)],
-    trials: usize,
-    seed: u64,
-    progress: &dyn Progress,
-) -> Result<Vec<TrialMetrics>, ExperimentError> {
-    let worlds = objects
-        .iter()
-        .map(|o| world(catalog, cfg, o))
-        .collect::<Result<Vec<_>, _>>()?;
-    let mut jobs = Vec::new();
-    for w in &worlds {
-        let s = object_seed(seed, &w.object.name);
-        for (label, c) in controllers {
-            for i in 0..trials as u64 {
-                jobs.push((w, label.as_str(), c, TrialSetup::draw(cfg, &w.object, s, i)));
-            }
-        }
-    }
-    progress.start("pick and place", jobs.len() as u64);
-    let results = jobs
-        .par_iter()
-        .map(|(w, label, c, setup)| {
-            let r = run_trial(w, cfg, c, label, setup, None);
-            progress.advance(1);
-            r
-        })
-        .collect::<Result<Vec<_>, _>>();
-    progress.finish();
-    results
+/// A batch of pick-and-place trials: `trials` seeded trials of each object with each
+/// controller, the same draws for every controller.
+#[derive(Clone, Copy)]
+pub struct Batch<'a> {
+    pub catalog: &'a Catalog,
+    pub cfg: &'a PickPlaceConfig,
+    pub objects: &'a [&'a str],
+    pub controllers: &'a [(String, ControllerConfig)],
+    pub trials: usize,
+    pub seed: u64,
 }
 
-/// The pick-and-place table over `objects`: `trials` seeded trials of each with each of
-/// `controllers`, and its summaries. The same seed gives the same table on any number of
-/// threads.
-pub fn measure(
-    catalog: &Catalog,
-    cfg: &PickPlaceConfig,
-    objects: &[&str],
-    controllers: &[(String, ControllerConfig)],
-    trials: usize,
-    seed: u64,
-    progress: &dyn Progress,
-) -> Result<(Vec<TrialMetrics>, Vec<ClassSummary>, Table), ExperimentError> {
-    let results = run(catalog, cfg, objects, controllers, trials, seed, progress)?;
-    let rows = summaries(&results);
-    let t = table(
-        &format!(
-            "Paper 003: pick and place on a simulated {} at {} Hz, {trials} trials per object \
-             and controller (seed {seed})",
-            cfg.hand, cfg.sensor_rate_hz
-        ),
-        &rows,
-    )?;
-    Ok((results, rows, t))
+impl Batch<'_> {
+    /// Runs the batch in parallel; results in (object, controller, index) order whatever the
+    /// number of threads.
+    pub fn run(&self, progress: &dyn Progress) -> Result<Vec<TrialMetrics>, ExperimentError> {
+        let cfg = self.cfg;
+        let worlds = self
+            .objects
+            .iter()
+            .map(|o| world(self.catalog, cfg, o))
+            .collect::<Result<Vec<_>, _>>()?;
+        let mut jobs = Vec::new();
+        for w in &worlds {
+            let s = object_seed(self.seed, &w.object.name);
+            for (label, c) in self.controllers {
+                for i in 0..self.trials as u64 {
+                    jobs.push((w, label.as_str(), c, TrialSetup::draw(cfg, &w.object, s, i)));
+                }
+            }
+        }
+        progress.start("pick and place", jobs.len() as u64);
+        let results = jobs
+            .par_iter()
+            .map(|(w, label, c, setup)| {
+                let r = run_trial(w, cfg, c, label, setup, None);
+                progress.advance(1);
+                r
+            })
+            .collect::<Result<Vec<_>, _>>();
+        progress.finish();
+        results
+    }
+
+    /// Runs the batch and tables it: the trials, their summaries, the pick-and-place table. The
+    /// same seed gives the same table on any number of threads.
+    pub fn measure(
+        &self,
+        progress: &dyn Progress,
+    ) -> Result<(Vec<TrialMetrics>, Vec<ClassSummary>, Table), ExperimentError> {
+        let results = self.run(progress)?;
+        let rows = summaries(&results);
+        let t = table(
+            &format!(
+                "Paper 003: pick and place on a simulated {} at {} Hz, {} trials per object \
+                 and controller (seed {})",
+                self.cfg.hand, self.cfg.sensor_rate_hz, self.trials, self.seed
+            ),
+            &rows,
+        )?;
+        Ok((results, rows, t))
+    }
 }
 
 /// The faithful and the improved controller, labelled, for a hand sampled at `rate_hz`.
@@ -224,15 +226,15 @@ pub fn trials_for(budget: Budget) -> usize {
 pub fn demo(ctx: &DemoContext, report: &mut Report) -> Result<(), ExperimentError> {
     let cfg = PickPlaceConfig::default();
     let trials = trials_for(ctx.budget);
-    let (results, rows, t) = measure(
-        ctx.catalog,
-        &cfg,
-        &CLASSES,
-        &both_controllers(cfg.sensor_rate_hz),
+    let (results, rows, t) = Batch {
+        catalog: ctx.catalog,
+        cfg: &cfg,
+        objects: &CLASSES,
+        controllers: &both_controllers(cfg.sensor_rate_hz),
         trials,
-        ctx.seed,
-        ctx.progress,
-    )?;
+        seed: ctx.seed,
+    }
+    .measure(ctx.progress)?;
     (ctx.print)(&t);
     std::fs::create_dir_all(&ctx.out).map_err(|e| ExperimentError::io(&ctx.out, e))?;
     for (name, text) in [
@@ -263,4 +265,17 @@ pub fn demo(ctx: &DemoContext, report: &mut Report) -> Result<(), ExperimentErro
         s.figure(f, caption.clone());
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_shipped_improved_configuration_is_improved() {
+        let text = include_str!("../../../../configs/controller_improved.toml");
+        let from_file = ControllerConfig::from_toml(text).unwrap();
+        assert_eq!(from_file, improved());
+        assert_ne!(from_file, ControllerConfig::default());
+    }
 }

@@ -107,10 +107,9 @@ pub struct TrialMetrics {
     /// The object left the hand (moved `drop_distance` in it, or touched the table again)
     /// before the hand released it.
     pub dropped: bool,
-    /// Where in the arm's script the object left the hand (first moved `drop_distance` in it or
-    /// touched the table again): `lift`, `carry`, `knock`, `pull`, `hold`, `to_platform` or
-    /// `lowering`. Says which disturbance a controller loses objects to.
-    pub lost_during: Option<String>,
+    /// Where in the arm's script a picked object left the hand (first moved `drop_distance` in
+    /// it or touched the table again). Says which disturbance a controller loses objects to.
+    pub lost_during: Option<ScriptStage>,
     /// The hand released the object (Unload or Open began) before it touched the platform.
     pub released_early: bool,
     /// The largest normal force one finger pressed on the object (N), averaged over
@@ -118,8 +117,8 @@ pub struct TrialMetrics {
     /// object's crush force.
     pub peak_finger_force: f64,
     pub crushed: bool,
-    /// The stage of the script (as in `lost_during`) in which that peak force was pressed.
-    pub peak_force_during: String,
+    /// The stage of the script in which that peak force was pressed.
+    pub peak_force_during: ScriptStage,
     /// Slip events of the controller (Lift & Hold).
     pub slips_detected: u32,
     /// The largest displacement of the object in the hand during the carry and hold (m), and
@@ -165,6 +164,58 @@ impl TrialMetrics {
             && self.touch_down_detected()
             && self.on_platform
             && self.upright
+    }
+}
+
+/// The stages of the arm's script as the metrics name them, in order.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ScriptStage {
+    /// Holding still while the controller closes and loads.
+    Grasp,
+    Lift,
+    /// From the top of the lift to the hold point.
+    Carry,
+    /// At the hold point, from the knock until the pull starts ...
+    Knock,
+    /// ... while the pull lasts ...
+    Pull,
+    /// ... and the rest of the hold.
+    Hold,
+    ToPlatform,
+    Lowering,
+    /// Unloading, opening, the retreat and the final settling.
+    Release,
+    Finished,
+}
+
+impl ScriptStage {
+    pub const ALL: [ScriptStage; 10] = [
+        ScriptStage::Grasp,
+        ScriptStage::Lift,
+        ScriptStage::Carry,
+        ScriptStage::Knock,
+        ScriptStage::Pull,
+        ScriptStage::Hold,
+        ScriptStage::ToPlatform,
+        ScriptStage::Lowering,
+        ScriptStage::Release,
+        ScriptStage::Finished,
+    ];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            ScriptStage::Grasp => "grasp",
+            ScriptStage::Lift => "lift",
+            ScriptStage::Carry => "carry",
+            ScriptStage::Knock => "knock",
+            ScriptStage::Pull => "pull",
+            ScriptStage::Hold => "hold",
+            ScriptStage::ToPlatform => "to_platform",
+            ScriptStage::Lowering => "lowering",
+            ScriptStage::Release => "release",
+            ScriptStage::Finished => "finished",
+        }
     }
 }
 
@@ -267,10 +318,11 @@ struct Monitor {
     carry_motion: f64,
     carrying: bool,
     lost: bool,
-    /// The script's stage at this step ([`Script::stage_label`]) and where `lost` was first set.
-    stage: &'static str,
-    lost_during: Option<&'static str>,
-    peak_stage: &'static str,
+    /// The script's stage at this step ([`Script::stage_label`]), where `lost` was first set and
+    /// where the peak finger force was.
+    stage: ScriptStage,
+    lost_during: Option<ScriptStage>,
+    peak_stage: ScriptStage,
     true_contact: Option<f64>,
     peak_impact: f64,
     peak_finger: f64,
@@ -376,7 +428,7 @@ pub(crate) fn prepare(
     sim.set_sampling(Some(cfg.sensor_rate_hz))?;
     sim.set_noise(cfg.noise, setup.noise_seed)?;
     let object = &world.object;
-    sim.set_wrist_impedance((!cfg.wrist_weld).then_some(cfg.wrist))?;
+    sim.set_wrist_impedance(cfg.wrist.impedance())?;
     sim.reset();
     let heading = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), setup.object_heading);
     let rest = object.resting_pose(heading, setup.object_xy[0], setup.object_xy[1], 0.0);
@@ -429,7 +481,7 @@ pub fn run_trial(
         released_early: false,
         peak_finger_force: 0.0,
         crushed: false,
-        peak_force_during: String::new(),
+        peak_force_during: ScriptStage::Grasp,
         slips_detected: 0,
         in_hand_motion: 0.0,
         slipped: false,
@@ -479,9 +531,9 @@ pub fn run_trial(
         carry_motion: 0.0,
         carrying: false,
         lost: false,
-        stage: "grasp",
+        stage: ScriptStage::Grasp,
         lost_during: None,
-        peak_stage: "grasp",
+        peak_stage: ScriptStage::Grasp,
         true_contact: None,
         peak_impact: 0.0,
         peak_finger: 0.0,
@@ -537,14 +589,11 @@ pub fn run_trial(
         setup: *setup,
         picked: monitor.picked,
         dropped: monitor.picked && monitor.lost,
-        lost_during: monitor
-            .lost_during
-            .filter(|_| monitor.picked)
-            .map(str::to_owned),
+        lost_during: monitor.lost_during.filter(|_| monitor.picked),
         released_early,
         peak_finger_force: monitor.peak_finger,
         crushed: object.crush_force.is_some_and(|c| monitor.peak_finger > c),
-        peak_force_during: monitor.peak_stage.into(),
+        peak_force_during: monitor.peak_stage,
         slips_detected: slips,
         in_hand_motion: monitor.carry_motion,
         slipped: monitor.carry_motion > cfg.slip_distance,
@@ -764,27 +813,29 @@ impl Script<'_> {
         }
     }
 
-    /// The stage at time `t` as a word for [`TrialMetrics::lost_during`].
-    fn stage_label(&self, t: f64) -> &'static str {
+    /// The stage at time `t`, for [`TrialMetrics::lost_during`].
+    fn stage_label(&self, t: f64) -> ScriptStage {
         match self.stage {
-            Stage::Grasping { .. } => "grasp",
-            Stage::ToHold { lift, .. } if t < lift.end() => "lift",
-            Stage::ToHold { .. } => "carry",
+            Stage::Grasping { .. } => ScriptStage::Grasp,
+            Stage::ToHold { lift, .. } if t < lift.end() => ScriptStage::Lift,
+            Stage::ToHold { .. } => ScriptStage::Carry,
             Stage::Holding { since } => {
                 let (k, p) = (&self.cfg.knock, &self.cfg.pull);
                 let dt = t - since;
                 if dt >= k.at && dt < p.at {
-                    "knock"
+                    ScriptStage::Knock
                 } else if dt >= p.at && dt < p.at + p.duration {
-                    "pull"
+                    ScriptStage::Pull
                 } else {
-                    "hold"
+                    ScriptStage::Hold
                 }
             }
-            Stage::ToPlatform { .. } => "to_platform",
-            Stage::Lowering { .. } => "lowering",
-            Stage::Releasing | Stage::Retreating { .. } | Stage::Settling { .. } => "release",
-            Stage::Finished => "finished",
+            Stage::ToPlatform { .. } => ScriptStage::ToPlatform,
+            Stage::Lowering { .. } => ScriptStage::Lowering,
+            Stage::Releasing | Stage::Retreating { .. } | Stage::Settling { .. } => {
+                ScriptStage::Release
+            }
+            Stage::Finished => ScriptStage::Finished,
         }
     }
 
