@@ -190,29 +190,27 @@ where
     })
 }
 
-/// Writes `header` and `rows` to `path` as CSV, through a temporary file renamed into place so
-/// a reader never sees half a file.
+/// Writes `header` and `rows` to `path` as CSV, atomically (see [`crate::atomic`]).
 pub fn write<R, F>(path: &Path, header: &[String], rows: R) -> Result<(), IoError>
 where
     R: IntoIterator<Item = F>,
     F: IntoIterator,
     F::Item: AsRef<[u8]>,
 {
-    let tmp = path.with_extension("csv.partial");
-    let file = File::create(&tmp).map_err(|e| IoError::io(&tmp, e))?;
-    let mut w = ::csv::Writer::from_writer(std::io::BufWriter::new(file));
     let err = |e: ::csv::Error| IoError::Format {
         path: path.into(),
         format: "CSV",
         reason: e.to_string(),
     };
-    w.write_record(header).map_err(err)?;
-    for row in rows {
-        w.write_record(row).map_err(err)?;
-    }
-    w.flush().map_err(|e| IoError::io(path, e))?;
-    drop(w);
-    std::fs::rename(&tmp, path).map_err(|e| IoError::io(path, e))
+    crate::atomic::write_with(path, |file| {
+        let mut w = ::csv::Writer::from_writer(std::io::BufWriter::new(file));
+        w.write_record(header).map_err(err)?;
+        for row in rows {
+            w.write_record(row).map_err(err)?;
+        }
+        let buffered = w.into_inner().map_err(|e| e.into_error())?;
+        Ok(buffered.into_inner().map_err(|e| e.into_error())?)
+    })
 }
 
 /// The csv crate's message with the line it refers to, when it knows one.

@@ -1,6 +1,7 @@
 //! Tactus's files. Every format has a schema version, and a bad file is an error that names the
 //! file and what is wrong with it.
 
+pub mod atomic;
 pub mod csv;
 pub mod dataset;
 pub mod error;

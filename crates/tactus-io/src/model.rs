@@ -54,9 +54,7 @@ pub fn save_json<T: Serialize>(
         path: path.into(),
         what: format!("cannot serialise the {kind} model: {e}"),
     })?;
-    let tmp = path.with_extension("json.partial");
-    fs::write(&tmp, text).map_err(|e| IoError::io(&tmp, e))?;
-    fs::rename(&tmp, path).map_err(|e| IoError::io(path, e))
+    crate::atomic::write(path, text.as_bytes())
 }
 
 /// Reads a `kind` model of layout `schema_version` from `path`.
