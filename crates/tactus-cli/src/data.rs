@@ -1,5 +1,5 @@
 //! `tactus data`: look at and convert grasp datasets.
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::Result;
 use clap::Subcommand;
@@ -22,14 +22,31 @@ pub enum Command {
     },
 }
 
+/// Reads `file`, with the finished part files of a collection still running or interrupted
+/// (and says so).
+fn read(file: &Path) -> Result<dataset::Dataset> {
+    let c = dataset::read_collected(file)?;
+    if c.parts > 0 {
+        eprintln!(
+            "note: {} is an unfinished collection: {} trials so far, with {} part files in {} \
+             (rerun the collection to finish it)",
+            file.display(),
+            c.data.records.len(),
+            c.parts,
+            dataset::part_dir(file).display()
+        );
+    }
+    Ok(c.data)
+}
+
 pub fn run(command: Command) -> Result<()> {
     match command {
         Command::Summary { file } => {
-            let data = dataset::read(&file)?;
+            let data = read(&file)?;
             print!("{}", summary::summarize(&data));
         }
         Command::Export { file, csv } => {
-            let data = dataset::read(&file)?;
+            let data = read(&file)?;
             export::write_csv(&data, &csv)?;
             println!("wrote {} trials to {}", data.records.len(), csv.display());
         }

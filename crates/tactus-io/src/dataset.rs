@@ -346,20 +346,20 @@ fn batch(path: &Path, meta: &DatasetMeta, records: &[GraspRecord]) -> Result<Rec
     RecordBatch::try_new(Arc::new(schema), columns).map_err(arrow)
 }
 
-/// Writes `records` to `path` (via a temporary file renamed into place).
+/// Writes `records` to `path` atomically (see [`crate::atomic`]).
 pub fn write(path: &Path, meta: &DatasetMeta, records: &[GraspRecord]) -> Result<(), IoError> {
     let batch = batch(path, meta, records)?;
-    let tmp = path.with_extension("parquet.partial");
-    let file = File::create(&tmp).map_err(|e| IoError::io(&tmp, e))?;
     let props = WriterProperties::builder()
         .set_compression(Compression::SNAPPY)
         .set_created_by(format!("tactus {}", env!("CARGO_PKG_VERSION")))
         .build();
     let parquet = |e: parquet::errors::ParquetError| content_err(path, e.to_string());
-    let mut writer = ArrowWriter::try_new(file, batch.schema(), Some(props)).map_err(parquet)?;
-    writer.write(&batch).map_err(parquet)?;
-    writer.close().map_err(parquet)?;
-    fs::rename(&tmp, path).map_err(|e| IoError::io(path, e))
+    crate::atomic::write_with(path, |file| {
+        let mut writer =
+            ArrowWriter::try_new(file, batch.schema(), Some(props)).map_err(parquet)?;
+        writer.write(&batch).map_err(parquet)?;
+        Ok(writer.into_inner().map_err(parquet)?)
+    })
 }
 
 fn column<'a, T: 'static>(path: &Path, b: &'a RecordBatch, name: &str) -> Result<&'a T, IoError> {
@@ -645,24 +645,7 @@ impl IncrementalWriter {
     /// Merges the dataset file and all parts into the dataset file, trials ordered by object
     /// (as first seen) and index, and removes the parts.
     pub fn finish(self) -> Result<Dataset, IoError> {
-        let mut all: BTreeMap<(String, TrialId), GraspRecord> = BTreeMap::new();
-        let mut order: Vec<String> = Vec::new();
-        let mut sources: Vec<PathBuf> = Vec::new();
-        if self.path.exists() {
-            sources.push(self.path.clone());
-        }
-        sources.extend(part_files(&self.parts)?);
-        for file in &sources {
-            for r in read(file)?.records {
-                if !order.contains(&r.object) {
-                    order.push(r.object.clone());
-                }
-                all.insert(key(&r), r);
-            }
-        }
-        let rank = |o: &str| order.iter().position(|x| x == o).unwrap_or(usize::MAX);
-        let mut records: Vec<GraspRecord> = all.into_values().collect();
-        records.sort_by_key(|r| (rank(&r.object), r.trial.seed, r.trial.index));
+        let records = merged_records(&sources(&self.path)?)?;
         write(&self.path, &self.meta, &records)?;
         if self.parts.exists() {
             fs::remove_dir_all(&self.parts).map_err(|e| IoError::io(&self.parts, e))?;
@@ -672,6 +655,81 @@ impl IncrementalWriter {
             records,
         })
     }
+}
+
+/// The dataset file (when it exists) and its part files, in order.
+fn sources(path: &Path) -> Result<Vec<PathBuf>, IoError> {
+    let mut sources = Vec::new();
+    if path.exists() {
+        sources.push(path.to_path_buf());
+    }
+    sources.extend(part_files(&part_dir(path))?);
+    Ok(sources)
+}
+
+/// The trials of `sources`, each once (a later file's copy wins), ordered by object (as first
+/// seen) and index.
+fn merged_records(sources: &[PathBuf]) -> Result<Vec<GraspRecord>, IoError> {
+    let mut all: BTreeMap<(String, TrialId), GraspRecord> = BTreeMap::new();
+    let mut order: Vec<String> = Vec::new();
+    for file in sources {
+        for r in read(file)?.records {
+            if !order.contains(&r.object) {
+                order.push(r.object.clone());
+            }
+            all.insert(key(&r), r);
+        }
+    }
+    let rank = |o: &str| order.iter().position(|x| x == o).unwrap_or(usize::MAX);
+    let mut records: Vec<GraspRecord> = all.into_values().collect();
+    records.sort_by_key(|r| (rank(&r.object), r.trial.seed, r.trial.index));
+    Ok(records)
+}
+
+/// What [`read_collected`] found.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Collected {
+    pub data: Dataset,
+    /// Part files of an unfinished collection that were read (0 for a finished dataset).
+    pub parts: usize,
+}
+
+/// Reads `path` as a collection leaves it: the dataset file, merged with the part files of a
+/// collection that was interrupted before it finished (then the file itself may not exist
+/// yet). Nothing is written: resuming the collection merges the parts for good. Parts that
+/// come from another collection than the file's are an error naming the part.
+pub fn read_collected(path: &Path) -> Result<Collected, IoError> {
+    let sources = sources(path)?;
+    let Some(first) = sources.first() else {
+        return Err(IoError::io(
+            path,
+            std::io::Error::new(
+                std::io::ErrorKind::NotFound,
+                "no such dataset, and no part files of an unfinished collection beside it",
+            ),
+        ));
+    };
+    let mut meta = read(first)?.meta;
+    for file in &sources[1..] {
+        let d = read(file)?;
+        d.meta
+            .check_compatible(&meta)
+            .map_err(|why| IoError::Incompatible {
+                path: file.clone(),
+                why,
+            })?;
+        for (k, v) in d.meta.world {
+            meta.world.entry(k).or_insert(v);
+        }
+    }
+    let parts = sources.len() - usize::from(path.exists());
+    Ok(Collected {
+        data: Dataset {
+            meta,
+            records: merged_records(&sources)?,
+        },
+        parts,
+    })
 }
 
 /// The directory of `path`'s part files (`<file>.parts`).

@@ -150,6 +150,13 @@ fn an_interrupted_collection_keeps_its_trials_and_resumes() {
     w.append(&[record("cup", 0)]).unwrap();
     drop(w); // interrupted: no finish
     assert!(!path.exists());
+    // Summary and export read the finished parts of the unfinished collection, in order.
+    let c = dataset::read_collected(&path).unwrap();
+    assert_eq!((c.parts, c.data.records.len()), (2, 3));
+    assert_eq!(c.data.records[2].object, "cup");
+    assert!(!path.exists(), "reading writes nothing");
+    let none = dataset::read_collected(&d.join("none.parquet")).unwrap_err();
+    assert!(none.to_string().contains("none.parquet"), "{none}");
     let w = IncrementalWriter::open(&path, meta("explore")).unwrap();
     assert_eq!(w.done_count(), 3);
     assert!(w.is_done("bottle", TrialId { seed: 77, index: 1 }));
@@ -167,6 +174,8 @@ fn an_interrupted_collection_keeps_its_trials_and_resumes() {
         [("bottle", 0), ("bottle", 1), ("bottle", 2), ("cup", 0)].map(|(o, i)| (o.to_string(), i))
     );
     assert_eq!(dataset::read(&path).unwrap().records.len(), 4);
+    let c = dataset::read_collected(&path).unwrap();
+    assert_eq!((c.parts, c.data.records.len()), (0, 4));
     // Extending a finished dataset keeps what it had.
     let mut w = IncrementalWriter::open(&path, meta("explore")).unwrap();
     assert_eq!(w.done_count(), 4);
