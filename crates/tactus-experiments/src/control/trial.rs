@@ -19,7 +19,9 @@ use tactus_core::{HandCommand, HandReading, Pose};
 use tactus_grasp::controller::{Cause, Controller, ControllerConfig, Event, EventKind, Phase};
 use tactus_grasp::recording::McapRecorder;
 use tactus_grasp::runner::{CycleObserver, RequestHandle, Runner, RunnerConfig};
-use tactus_sim::{ObjectSpec, Scene, SimError, SimHand, SurfaceId};
+use tactus_sim::{
+    HeldObjectMonitor, MonitorLimits, ObjectSpec, Scene, SimError, SimHand, SurfaceId,
+};
 
 use super::config::PickPlaceConfig;
 use super::trajectory::{Descent, Move};
@@ -308,112 +310,8 @@ enum Stage {
     Finished,
 }
 
-/// Ground truth, sampled at every physics step.
-#[derive(Debug)]
-struct Monitor {
-    platform: SurfaceId,
-    start_z: f64,
-    reference: Option<Pose>,
-    lift_end: Option<f64>,
-    picked: bool,
-    in_hand_motion: f64,
-    carry_motion: f64,
-    carrying: bool,
-    lost: bool,
-    /// The script's stage at this step ([`Script::stage_label`]), where `lost` was first set and
-    /// where the peak finger force was.
-    stage: ScriptStage,
-    lost_during: Option<ScriptStage>,
-    peak_stage: ScriptStage,
-    true_contact: Option<f64>,
-    peak_impact: f64,
-    peak_finger: f64,
-    fingers: Vec<f64>,
-    crush: CrushAverage,
-}
-
-/// Each finger's force on the object averaged over the last `steps` physics steps (a ring of
-/// per-step forces and running sums, allocated once), and the peak of those averages.
-#[derive(Debug)]
-struct CrushAverage {
-    steps: usize,
-    ring: Vec<f64>,
-    sums: Vec<f64>,
-    next: usize,
-    peak: f64,
-}
-
-impl CrushAverage {
-    fn new(fingers: usize, steps: usize) -> Self {
-        let steps = steps.max(1);
-        Self {
-            steps,
-            ring: vec![0.0; fingers * steps],
-            sums: vec![0.0; fingers],
-            next: 0,
-            peak: 0.0,
-        }
-    }
-
-    /// Adds one step's forces (one per finger). Until the window has filled, the average is
-    /// over the window's length (the missing steps count as zero force: before the first
-    /// sample there was no contact).
-    fn push(&mut self, forces: &[f64]) {
-        let n = self.steps;
-        for (i, (&f, sum)) in forces.iter().zip(&mut self.sums).enumerate() {
-            let slot = &mut self.ring[i * n + self.next];
-            *sum += f - *slot;
-            *slot = f;
-            self.peak = self.peak.max(*sum / n as f64);
-        }
-        self.next = (self.next + 1) % n;
-    }
-}
-
-impl Monitor {
-    fn sample(
-        &mut self,
-        sim: &SimHand,
-        cfg: &PickPlaceConfig,
-        released: bool,
-    ) -> Result<(), SimError> {
-        let t = sim.time();
-        let object = sim.object_pose()?;
-        sim.forces_on_object(&mut self.fingers);
-        self.crush.push(&self.fingers);
-        if self.crush.peak > self.peak_finger {
-            self.peak_stage = self.stage;
-        }
-        self.peak_finger = self.crush.peak;
-        if self.true_contact.is_none() && sim.object_surface_force(self.platform) > 0.0 {
-            self.true_contact = Some(t);
-        }
-        if let Some(tc) = self.true_contact
-            && t - tc <= cfg.impact_window
-        {
-            self.peak_impact = self
-                .peak_impact
-                .max(sim.object_surface_force(self.platform));
-        }
-        if let Some(reference) = self.reference {
-            let here = object.relative_to(&sim.palm_pose());
-            let moved = here.translation_distance(&reference);
-            if !released && self.true_contact.is_none() {
-                self.in_hand_motion = self.in_hand_motion.max(moved);
-                if self.carrying {
-                    self.carry_motion = self.carry_motion.max(moved);
-                }
-                if moved > cfg.drop_distance
-                    || (self.picked && sim.object_surface_force(SurfaceId::Table) > 0.0)
-                {
-                    self.lost = true;
-                    self.lost_during.get_or_insert(self.stage);
-                }
-            }
-        }
-        Ok(())
-    }
-}
+/// The ground truth of a pick-and-place trial, by script stage.
+type Monitor = HeldObjectMonitor<ScriptStage>;
 
 /// The palm pose of a top-down grasp: palm face down, turned `yaw` about the vertical.
 pub(crate) fn palm_down(position: Vector3<f64>, yaw: f64) -> Pose {
@@ -519,25 +417,16 @@ pub fn run_trial(
         watch: &watch,
         recorder: recorder.as_mut(),
     };
-    let mut monitor = Monitor {
-        platform: world.platform,
-        start_z: sim.object_pose()?.position().z,
-        reference: None,
-        lift_end: None,
-        picked: false,
-        in_hand_motion: 0.0,
-        carry_motion: 0.0,
-        carrying: false,
-        lost: false,
-        stage: ScriptStage::Grasp,
-        lost_during: None,
-        peak_stage: ScriptStage::Grasp,
-        true_contact: None,
-        peak_impact: 0.0,
-        peak_finger: 0.0,
-        fingers: vec![0.0; spec.tactile.len()],
-        crush: CrushAverage::new(spec.tactile.len(), cfg.crush_steps()),
-    };
+    let mut monitor = Monitor::new(
+        &sim,
+        world.platform,
+        MonitorLimits {
+            drop_distance: cfg.drop_distance,
+            impact_window: cfg.impact_window,
+            crush_steps: cfg.crush_steps(),
+        },
+        ScriptStage::Grasp,
+    )?;
     let mut script = Script {
         cfg,
         setup,
@@ -570,13 +459,14 @@ pub fn run_trial(
     let axis = pose.transform_vector(&Vector3::z());
     let upright = axis.z >= cfg.upright_deg.to_radians().cos();
     let on_platform =
-        sim.object_surface_force(world.platform) > 0.0 && monitor.true_contact.is_some();
-    let released_early = match (w.released_at, monitor.true_contact) {
+        sim.object_surface_force(world.platform) > 0.0 && monitor.first_contact().is_some();
+    let released_early = match (w.released_at, monitor.first_contact()) {
         (Some(r), Some(c)) => r < c,
         (Some(_), None) => true,
         _ => false,
-    } && monitor.picked
-        && !monitor.lost;
+    } && monitor.picked()
+        && !monitor.lost();
+    let (peak_finger, peak_stage) = monitor.peak_finger();
     let slips = report
         .events
         .iter()
@@ -586,19 +476,19 @@ pub fn run_trial(
         object: object.name.clone(),
         controller: label.into(),
         setup: *setup,
-        picked: monitor.picked,
-        dropped: monitor.picked && monitor.lost,
-        lost_during: monitor.lost_during.filter(|_| monitor.picked),
+        picked: monitor.picked(),
+        dropped: monitor.picked() && monitor.lost(),
+        lost_during: monitor.lost_during().filter(|_| monitor.picked()),
         released_early,
-        peak_finger_force: monitor.peak_finger,
-        crushed: object.crush_force.is_some_and(|c| monitor.peak_finger > c),
-        peak_force_during: monitor.peak_stage,
+        peak_finger_force: peak_finger,
+        crushed: object.crush_force.is_some_and(|c| peak_finger > c),
+        peak_force_during: peak_stage,
         slips_detected: slips,
-        in_hand_motion: monitor.carry_motion,
-        slipped: monitor.carry_motion > cfg.slip_distance,
-        true_contact: monitor.true_contact,
+        in_hand_motion: monitor.carry_motion(),
+        slipped: monitor.carry_motion() > cfg.slip_distance,
+        true_contact: monitor.first_contact(),
         touch_down: w.touch_down,
-        peak_impact: monitor.true_contact.map(|_| monitor.peak_impact),
+        peak_impact: monitor.first_contact().map(|_| monitor.peak_impact()),
         on_platform,
         upright,
         place_timed_out: script.place_timed_out,
@@ -634,14 +524,14 @@ impl Script<'_> {
             let t = sim.time();
             self.wrist = self.wrist_at(t);
             sim.set_wrist_target(&palm_down(self.wrist, self.setup.hand_yaw));
-            m.stage = self.stage_label(t);
+            m.set_stage(self.stage_label(t));
             let (force, torque) = self.disturbance(t);
             if let Err(e) = sim.set_object_wrench(force, torque) {
                 self.fail(e);
                 return;
             }
             sim.step();
-            if let Err(e) = m.sample(sim, self.cfg, released) {
+            if let Err(e) = m.sample(sim, released) {
                 self.fail(e);
                 return;
             }
@@ -670,14 +560,10 @@ impl Script<'_> {
                 if phase == Some(Phase::LiftHold) && settled {
                     // The object's place in the hand at the start of the lift is the reference
                     // every later in-hand displacement is measured from.
-                    m.reference = sim
-                        .object_pose()
-                        .ok()
-                        .map(|o| o.relative_to(&sim.palm_pose()));
+                    m.start_carry(sim);
                     let top = self.wrist + Vector3::z() * cfg.lift_height;
                     let lift = mv(self.wrist, top, t);
                     let carry = mv(top, Vector3::from(cfg.hold_point), lift.end());
-                    m.carrying = true;
                     Stage::ToHold { lift, carry }
                 } else if open || t - since > cfg.close_timeout {
                     self.requests.open();
@@ -687,11 +573,8 @@ impl Script<'_> {
                 }
             }
             Stage::ToHold { lift, carry } => {
-                if m.lift_end.is_none() && t >= lift.end() {
-                    m.lift_end = Some(t);
-                    let z = sim.object_pose().map(|p| p.position().z).unwrap_or(0.0);
-                    m.picked = z - m.start_z >= cfg.picked_height
-                        && sim.object_surface_force(SurfaceId::Table) <= 0.0;
+                if !m.lift_judged() && t >= lift.end() {
+                    m.judge_lift(sim, cfg.picked_height);
                 }
                 if t >= carry.end() {
                     Stage::Holding { since: t }
@@ -710,7 +593,7 @@ impl Script<'_> {
             }
             Stage::ToPlatform { carry } => {
                 if t >= carry.end() {
-                    m.carrying = false;
+                    m.end_carry();
                     self.requests.replace();
                     let floor = self.place_start.z - cfg.place_clearance - cfg.lower_overtravel;
                     Stage::Lowering {
@@ -852,31 +735,5 @@ impl Script<'_> {
         } else {
             none
         }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::CrushAverage;
-
-    #[test]
-    fn crush_force_is_a_moving_average_so_one_step_spikes_do_not_count() {
-        let mut c = CrushAverage::new(2, 5);
-        // A one-step spike of 10 N on finger 0 averages to 2 N over five steps.
-        c.push(&[10.0, 1.0]);
-        for _ in 0..4 {
-            c.push(&[0.0, 1.0]);
-        }
-        assert!((c.peak - 2.0).abs() < 1e-12, "{}", c.peak);
-        // A sustained 4 N load reaches 4 N once it fills the window, and no more.
-        for _ in 0..12 {
-            c.push(&[4.0, 0.0]);
-        }
-        assert!((c.peak - 4.0).abs() < 1e-12, "{}", c.peak);
-        // One step is the old per-step peak.
-        let mut one = CrushAverage::new(1, 1);
-        one.push(&[7.0]);
-        one.push(&[1.0]);
-        assert_eq!(one.peak, 7.0);
     }
 }

@@ -1,0 +1,273 @@
+//! Ground truth of an object carried by a hand, sampled at every physics step: where it is in
+//! the hand, whether it was picked, lost or crushed, when it first touched the surface it is
+//! set down on and how hard. It is for judging a trial, never for acting: a controller sees
+//! only the hand's sensors.
+//!
+//! The protocol that drives the hand tells the monitor what it is doing (the stage `S` of its
+//! script, when the carry starts and ends, when the lift is over); the monitor keeps, for each
+//! judgement, the stage it happened in.
+use crate::error::SimError;
+use crate::scene::SurfaceId;
+use crate::sim_hand::SimHand;
+use tactus_core::Pose;
+
+/// The thresholds of the judgements.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MonitorLimits {
+    /// Lost: the object moved this far in the hand (m), or touched the table again after it
+    /// was picked.
+    pub drop_distance: f64,
+    /// The peak impact is the largest object-surface force this long after the first contact
+    /// with the target surface (s).
+    pub impact_window: f64,
+    /// Physics steps in each finger's moving average of its force on the object (the crush
+    /// judgement; see [`CrushAverage`]).
+    pub crush_steps: usize,
+}
+
+/// Each finger's force on the object averaged over the last `steps` physics steps (a ring of
+/// per-step forces and running sums, allocated once), and the peak of those averages.
+///
+/// A single physics step of a rigid contact can spike far above the force the wall carries
+/// (solver transients when a link touches or slides); a fragile object yields to a sustained
+/// load, so crushing is judged on the average.
+#[derive(Debug, Clone)]
+pub struct CrushAverage {
+    steps: usize,
+    ring: Vec<f64>,
+    sums: Vec<f64>,
+    next: usize,
+    peak: f64,
+}
+
+impl CrushAverage {
+    /// An average of `fingers` forces over `steps` steps (at least one).
+    pub fn new(fingers: usize, steps: usize) -> Self {
+        let steps = steps.max(1);
+        Self {
+            steps,
+            ring: vec![0.0; fingers * steps],
+            sums: vec![0.0; fingers],
+            next: 0,
+            peak: 0.0,
+        }
+    }
+
+    /// Adds one step's forces (one per finger). Until the window has filled, the average is
+    /// over the window's length (the missing steps count as zero force: before the first
+    /// sample there was no contact).
+    pub fn push(&mut self, forces: &[f64]) {
+        let n = self.steps;
+        for (i, (&f, sum)) in forces.iter().zip(&mut self.sums).enumerate() {
+            let slot = &mut self.ring[i * n + self.next];
+            *sum += f - *slot;
+            *slot = f;
+            self.peak = self.peak.max(*sum / n as f64);
+        }
+        self.next = (self.next + 1) % n;
+    }
+
+    /// The largest finger average so far (N).
+    pub fn peak(&self) -> f64 {
+        self.peak
+    }
+}
+
+/// The monitor of one trial. `S` is the protocol's stage label.
+#[derive(Debug, Clone)]
+pub struct HeldObjectMonitor<S> {
+    limits: MonitorLimits,
+    target: SurfaceId,
+    start_z: f64,
+    reference: Option<Pose>,
+    lift_end: Option<f64>,
+    picked: bool,
+    in_hand_motion: f64,
+    carry_motion: f64,
+    carrying: bool,
+    lost: bool,
+    stage: S,
+    lost_during: Option<S>,
+    peak_stage: S,
+    first_contact: Option<f64>,
+    peak_impact: f64,
+    peak_finger: f64,
+    fingers: Vec<f64>,
+    crush: CrushAverage,
+}
+
+impl<S: Copy> HeldObjectMonitor<S> {
+    /// A monitor of `sim`'s object as it rests now, to be set down on `target`, starting in
+    /// stage `stage`.
+    pub fn new(
+        sim: &SimHand,
+        target: SurfaceId,
+        limits: MonitorLimits,
+        stage: S,
+    ) -> Result<Self, SimError> {
+        let fingers = sim.scene().hand.pads.len();
+        Ok(Self {
+            limits,
+            target,
+            start_z: sim.object_pose()?.position().z,
+            reference: None,
+            lift_end: None,
+            picked: false,
+            in_hand_motion: 0.0,
+            carry_motion: 0.0,
+            carrying: false,
+            lost: false,
+            stage,
+            lost_during: None,
+            peak_stage: stage,
+            first_contact: None,
+            peak_impact: 0.0,
+            peak_finger: 0.0,
+            fingers: vec![0.0; fingers],
+            crush: CrushAverage::new(fingers, limits.crush_steps),
+        })
+    }
+
+    /// The protocol's stage from now on.
+    pub fn set_stage(&mut self, stage: S) {
+        self.stage = stage;
+    }
+
+    /// Takes the object's place in the hand now as the reference every later in-hand motion is
+    /// measured from, and starts the carry.
+    pub fn start_carry(&mut self, sim: &SimHand) {
+        self.reference = sim
+            .object_pose()
+            .ok()
+            .map(|o| o.relative_to(&sim.palm_pose()));
+        self.carrying = true;
+    }
+
+    /// Ends the carry (the in-hand motion during the carry is kept).
+    pub fn end_carry(&mut self) {
+        self.carrying = false;
+    }
+
+    /// Judges the lift once, at time `t`: picked when the object is `picked_height` above where
+    /// it started and no longer touches the table.
+    pub fn judge_lift(&mut self, sim: &SimHand, picked_height: f64) {
+        if self.lift_end.is_some() {
+            return;
+        }
+        self.lift_end = Some(sim.time());
+        let z = sim.object_pose().map(|p| p.position().z).unwrap_or(0.0);
+        self.picked =
+            z - self.start_z >= picked_height && sim.object_surface_force(SurfaceId::Table) <= 0.0;
+    }
+
+    /// Whether the lift has been judged.
+    pub fn lift_judged(&self) -> bool {
+        self.lift_end.is_some()
+    }
+
+    /// Samples the world after a physics step; `released` once the hand has let go (in-hand
+    /// motion is no longer watched).
+    pub fn sample(&mut self, sim: &SimHand, released: bool) -> Result<(), SimError> {
+        let t = sim.time();
+        let object = sim.object_pose()?;
+        sim.forces_on_object(&mut self.fingers);
+        self.crush.push(&self.fingers);
+        if self.crush.peak() > self.peak_finger {
+            self.peak_stage = self.stage;
+        }
+        self.peak_finger = self.crush.peak();
+        let on_target = sim.object_surface_force(self.target);
+        if self.first_contact.is_none() && on_target > 0.0 {
+            self.first_contact = Some(t);
+        }
+        if let Some(tc) = self.first_contact
+            && t - tc <= self.limits.impact_window
+        {
+            self.peak_impact = self.peak_impact.max(on_target);
+        }
+        if let Some(reference) = self.reference {
+            let here = object.relative_to(&sim.palm_pose());
+            let moved = here.translation_distance(&reference);
+            if !released && self.first_contact.is_none() {
+                self.in_hand_motion = self.in_hand_motion.max(moved);
+                if self.carrying {
+                    self.carry_motion = self.carry_motion.max(moved);
+                }
+                if moved > self.limits.drop_distance
+                    || (self.picked && sim.object_surface_force(SurfaceId::Table) > 0.0)
+                {
+                    self.lost = true;
+                    self.lost_during.get_or_insert(self.stage);
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Picked at the end of the lift.
+    pub fn picked(&self) -> bool {
+        self.picked
+    }
+
+    /// The object left the hand (moved `drop_distance` in it, or touched the table again after
+    /// being picked) before it reached the target surface.
+    pub fn lost(&self) -> bool {
+        self.lost
+    }
+
+    /// The stage in which it was first lost.
+    pub fn lost_during(&self) -> Option<S> {
+        self.lost_during
+    }
+
+    /// Largest in-hand displacement during the carry (m).
+    pub fn carry_motion(&self) -> f64 {
+        self.carry_motion
+    }
+
+    /// Largest in-hand displacement from the reference until the set-down (m).
+    pub fn in_hand_motion(&self) -> f64 {
+        self.in_hand_motion
+    }
+
+    /// Time of the object's first contact with the target surface (s).
+    pub fn first_contact(&self) -> Option<f64> {
+        self.first_contact
+    }
+
+    /// Peak object-target force within the impact window (N); zero before any contact.
+    pub fn peak_impact(&self) -> f64 {
+        self.peak_impact
+    }
+
+    /// Peak of the fingers' averaged forces on the object (N), and the stage it was met in.
+    pub fn peak_finger(&self) -> (f64, S) {
+        (self.peak_finger, self.peak_stage)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn crush_force_is_a_moving_average_so_one_step_spikes_do_not_count() {
+        let mut c = CrushAverage::new(2, 5);
+        // A one-step spike of 10 N on finger 0 averages to 2 N over five steps.
+        c.push(&[10.0, 1.0]);
+        for _ in 0..4 {
+            c.push(&[0.0, 1.0]);
+        }
+        assert!((c.peak() - 2.0).abs() < 1e-12, "{}", c.peak());
+        // A sustained 4 N load reaches 4 N once it fills the window, and no more.
+        for _ in 0..12 {
+            c.push(&[4.0, 0.0]);
+        }
+        assert!((c.peak() - 4.0).abs() < 1e-12, "{}", c.peak());
+        // One step is the per-step peak.
+        let mut one = CrushAverage::new(1, 1);
+        one.push(&[7.0]);
+        one.push(&[1.0]);
+        assert_eq!(one.peak(), 7.0);
+    }
+}
