@@ -24,7 +24,9 @@ use crate::sim_hand::SimHand;
 /// refuses data made by the old code instead of mixing it in.
 /// Version 2: lying grasps turned about the object's long axis to top-down after settling.
 /// Version 3: tactile cells in the sensors' counts; rim and edge-on contacts spread over a patch.
-pub const PROTOCOL_VERSION: u32 = 3;
+/// Version 4: the recorded reading is the last sample the sensors delivered (their rate and
+/// latency), not the state at the instant of recording.
+pub const PROTOCOL_VERSION: u32 = 4;
 
 /// Every constant of the trial protocol. Defaults are the papers' where they give one (lift
 /// 5 cm; paper 001 calls a grasp unstable when the object "slipped or rotated" without a measure:
@@ -335,6 +337,9 @@ pub fn run_trial_observed<R: Rng + ?Sized>(
     let mode = hand.mode(spec.fingers)?.clone();
     sim.reset();
     sim.set_sensor_rng(spec.id.sensor_rng());
+    // The hand's sensors deliver at their own rate and latency (the DSA's 30 Hz, 33 ms): the
+    // grasp is recorded from the last sample delivered, as a real hand's driver reports it.
+    sim.set_sampling(Some(hand.sensor_rate_hz))?;
 
     // Place the object: the rest orientation of the configuration, a random heading, a random
     // position on the table; the hand parked above, preshaped fully open.

@@ -26,10 +26,14 @@ fn closed_readings(hand: &str, object: &str, index: u64) -> (HandReading, HandRe
     let mut real = ideal.clone();
     run_trial_observed(&mut sim, &spec, &config, &mut rng, &mut |phase, sim| {
         if phase == TrialPhase::Closed {
+            // The live state, not the last sample delivered (the trial samples the sensors).
+            let period = sim.sampling_period();
+            sim.set_sampling(None).unwrap();
             sim.set_sensors(Sensors::Ideal);
             sim.read(&mut ideal).unwrap();
             sim.set_sensors(Sensors::Real);
             sim.read(&mut real).unwrap();
+            sim.set_sampling(period.map(|p| 1.0 / p)).unwrap();
         }
     })
     .unwrap();
@@ -128,4 +132,40 @@ fn a_sampled_hand_delivers_each_sample_after_its_latency() {
     // One new sample a period.
     let gaps: Vec<f64> = seen.windows(2).skip(1).map(|w| w[1] - w[0]).collect();
     assert!(gaps.iter().all(|g| (g - period).abs() < 0.0021), "{gaps:?}");
+}
+
+#[test]
+fn a_grasp_is_recorded_from_the_last_sample_the_sensors_delivered() {
+    let (mut sim, hand, object) = sim("sdh", "detergent_bottle");
+    let config = TrialConfig::default();
+    let id = TrialId { seed: 7, index: 1 };
+    let mut rng = id.rng();
+    let spec = exploration_spec(&mut rng, id, &hand, &object, &config).unwrap();
+    let mut sampled = HandReading::for_spec(sim.spec());
+    let mut now = 0.0;
+    let record = run_trial_observed(&mut sim, &spec, &config, &mut rng, &mut |phase, sim| {
+        if phase == TrialPhase::Closed {
+            assert_eq!(sim.sampling_period(), Some(1.0 / hand.sensor_rate_hz));
+            sim.read(&mut sampled).unwrap();
+            now = sim.time();
+        }
+    })
+    .unwrap();
+    // The reading is at least the driver's latency old, and it is what the record holds.
+    let latency = hand.pads[0].sensor.latency_s;
+    assert!(
+        now - sampled.time + 1e-9 >= latency,
+        "{now} {}",
+        sampled.time
+    );
+    for (a, b) in record.tactile.arrays.iter().zip(&sampled.tactile.arrays) {
+        assert_eq!(a.cells(), b.cells());
+    }
+    assert!(
+        record
+            .tactile
+            .arrays
+            .iter()
+            .any(|a| a.cells().iter().any(|&c| c > 0.0))
+    );
 }
