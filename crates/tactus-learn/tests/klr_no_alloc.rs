@@ -29,9 +29,9 @@ fn newton_iterations_do_not_allocate() {
             ..KlrParams::default()
         })
         .unwrap();
-        let before = counting::allocations();
+        let before = counting::thread_allocations();
         let sol = klr.fit_gram(&g, &y, &mut ws).unwrap();
-        (counting::allocations() - before, sol.iterations)
+        (counting::thread_allocations() - before, sol.iterations)
     };
     let (few_allocs, few_iters) = measure(10.0);
     let (many_allocs, many_iters) = measure(1e-4);

@@ -25,9 +25,9 @@ fn training_steps_do_not_allocate() {
                 ..SomParams::default()
             })
             .unwrap();
-            let before = counting::allocations();
+            let before = counting::thread_allocations();
             let fit = som.fit(&data).unwrap();
-            let used = counting::allocations() - before;
+            let used = counting::thread_allocations() - before;
             drop(fit);
             used
         };
