@@ -6,13 +6,14 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result, bail};
 use clap::{Subcommand, ValueEnum};
 use tactus_experiments::control::recordings::{self, Experiment};
-use tactus_experiments::control::{
-    self, CLASSES, ControllerKind, PickPlaceConfig, TrialSetup, summary_csv, trials_csv,
-};
-use tactus_experiments::report::Table;
+use tactus_experiments::control::{self, CLASSES, ControllerKind, PickPlaceConfig, TrialSetup};
 use tactus_grasp::controller::ControllerConfig;
 use tactus_grasp::recording::Recording;
-use tactus_grasp::replay::ReplayRequest;
+use tactus_grasp::replay::{ReplayRequest, replay as replay_recording};
+use tactus_report::Table;
+use tactus_report::control::{
+    replay_figures, stages_table, summary_table, summary_title, write_csvs,
+};
 use tactus_sim::Catalog;
 
 use crate::config;
@@ -259,7 +260,7 @@ fn table(
         controllers[1].1 = controller_file(p, cfg.sensor_rate_hz)?;
     }
     let started = std::time::Instant::now();
-    let (results, rows, t) = control::Batch {
+    let results = control::Batch {
         catalog: &catalog,
         cfg: &cfg,
         objects: &objects,
@@ -267,19 +268,14 @@ fn table(
         trials,
         seed,
     }
-    .measure(&Bars::default())?;
-    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
-    let summary = out.join("pick_place_summary.csv");
-    let per_trial = out.join("pick_place_trials.csv");
-    std::fs::write(&summary, summary_csv(&rows)?)
-        .with_context(|| format!("cannot write {}", summary.display()))?;
-    std::fs::write(&per_trial, trials_csv(&results)?)
-        .with_context(|| format!("cannot write {}", per_trial.display()))?;
-    print_table(&t);
-    print_table(&control::stages_table(
-        "Where the trials went wrong",
-        &results,
+    .run(&Bars::default())?;
+    let rows = control::summaries(&results);
+    let [summary, per_trial] = write_csvs(out, &rows, &results)?;
+    print_table(&summary_table(
+        &summary_title(&cfg.hand, cfg.sensor_rate_hz, trials, seed),
+        &rows,
     )?);
+    print_table(&stages_table("Where the trials went wrong", &results)?);
     println!(
         "{} trials in {:.0} s; wrote {} and {}",
         results.len(),
@@ -316,7 +312,7 @@ fn replay(
         finger: finger - 1,
     };
     let stem = out.unwrap_or_else(|| path.with_extension(""));
-    let figures = recordings::replay_figures(&rec, &request, &stem)?;
+    let figures = replay_figures(&replay_recording(&rec, &request)?, &request, &stem)?;
     for (f, caption) in &figures {
         println!("{}", caption.trim());
         println!("  wrote {} and {}", f.svg.display(), f.png.display());
@@ -327,8 +323,8 @@ fn replay(
 fn experiments(seed: u64, out: &Path) -> Result<()> {
     let catalog = Catalog::default_catalog()?;
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
-    for (which, name) in [(Experiment::A, "control_a"), (Experiment::B, "control_b")] {
-        let path = out.join(format!("{name}.mcap"));
+    for which in [Experiment::A, Experiment::B] {
+        let path = out.join(format!("{}.mcap", which.stem()));
         let r = recordings::record(&catalog, which, &path, seed)?;
         println!(
             "experiment {which:?}: {:.1} s of hand time, {} cycles, to {}",
@@ -337,7 +333,9 @@ fn experiments(seed: u64, out: &Path) -> Result<()> {
             path.display()
         );
         let rec = Recording::open(&path)?;
-        let figures = recordings::replay_figures(&rec, &which.request(), &out.join(name))?;
+        let request = which.request();
+        let replayed = replay_recording(&rec, &request)?;
+        let figures = replay_figures(&replayed, &request, &out.join(which.stem()))?;
         for (f, _) in &figures {
             println!("  wrote {} and {}", f.svg.display(), f.png.display());
         }

@@ -4,8 +4,7 @@ use std::path::PathBuf;
 use anyhow::Result;
 use clap::Args as ClapArgs;
 use tactus_experiments::demo::{Budget, DemoContext};
-use tactus_experiments::report::{Report, Run, Table};
-use tactus_experiments::world;
+use tactus_report::{Report, Run};
 use tactus_sim::Catalog;
 
 use crate::progress::Bars;
@@ -27,7 +26,6 @@ pub fn run(args: Args) -> Result<()> {
     let started = std::time::Instant::now();
     let catalog = Catalog::default_catalog()?;
     let bars = Bars::default();
-    let print = |t: &Table| println!("{}", t.to_terminal());
     let note = |s: &str| eprintln!("note: {s}");
     let ctx = DemoContext {
         out: args.out.clone(),
@@ -39,14 +37,19 @@ pub fn run(args: Args) -> Result<()> {
         } else {
             Budget::Reduced
         },
-        print: &print,
         note: &note,
     };
     let mut report = Report::new("Tactus demo: the papers' experiments, reduced")
         .with_run(Run::this_process(args.seed));
-    world::demo(&ctx, &mut report)?;
-    tactus_experiments::control::demo(&ctx, &mut report)?;
-    tactus_experiments::stability::demo(&ctx, &mut report)?;
+    let out = args.out.as_path();
+    tactus_report::world::section(&mut report, &tactus_experiments::world::demo(&ctx)?)?;
+    print_last(&report);
+    let control = tactus_experiments::control::demo(&ctx)?;
+    tactus_report::control::section(&mut report, &control, out)?;
+    print_last(&report);
+    let stability = tactus_experiments::stability::demo(&ctx)?;
+    tactus_report::stability::section(&mut report, &stability, out)?;
+    print_last(&report);
     let path = report.write(&args.out)?;
     println!(
         "report: {} ({:.0} s)",
@@ -54,4 +57,17 @@ pub fn run(args: Args) -> Result<()> {
         started.elapsed().as_secs_f64()
     );
     Ok(())
+}
+
+/// Prints the tables of the section just added.
+fn print_last(report: &Report) {
+    for t in report
+        .sections()
+        .iter()
+        .last()
+        .into_iter()
+        .flat_map(|s| s.tables())
+    {
+        println!("{}", t.to_terminal());
+    }
 }

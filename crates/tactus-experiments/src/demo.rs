@@ -10,7 +10,6 @@ use tactus_sim::trial::TrialConfig;
 use crate::collection::{CollectionReport, collect_dataset};
 use crate::error::ExperimentError;
 use crate::progress::Progress;
-use crate::report::Table;
 
 /// How much work a run does.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -30,8 +29,6 @@ pub struct DemoContext<'a> {
     pub catalog: &'a Catalog,
     pub progress: &'a dyn Progress,
     pub budget: Budget,
-    /// Where tables go as they are made (the CLI prints them).
-    pub print: &'a dyn Fn(&Table),
     /// Where remarks go (a dataset set aside, a file written).
     pub note: &'a dyn Fn(&str),
 }

@@ -1,16 +1,13 @@
-//! Each paper's protocol end to end on the simulation, and the presentation of the results:
-//! tables for the terminal and the report ([`report::Table`]), charts as SVG and PNG
-//! ([`plot::render`]), and the self-contained HTML report that gathers them
-//! ([`report::Report`]).
+//! Each paper's protocol end to end on the simulation, returning its results as plain
+//! structs: the datasets of the world ([`world`]), paper 001's stability studies
+//! ([`stability`]), paper 003's pick-and-place trials and recordings ([`control`]). Nothing here
+//! prints or draws: `tactus-report` turns the results into tables, plots and the HTML report.
 
-mod atomic;
 pub mod collection;
 pub mod control;
 pub mod demo;
 pub mod error;
-pub mod plot;
 pub mod progress;
-pub mod report;
 pub mod stability;
 pub mod world;
 

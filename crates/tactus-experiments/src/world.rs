@@ -1,12 +1,12 @@
 //! The simulated world of papers 001 and 002: the datasets every grasp experiment learns from,
 //! and what they hold (the stable/unstable mix per object and configuration).
 use tactus_io::dataset::Dataset;
-use tactus_io::summary::summarize;
+use tactus_io::summary::{Summary, summarize};
 use tactus_sim::collect::Protocol;
 
+use crate::collection::CollectionReport;
 use crate::demo::DemoContext;
 use crate::error::ExperimentError;
-use crate::report::{Cell, Report, Table};
 
 /// Paper 001 IV-A: the detergent bottle (232 grasps) and the coffee pot (110).
 pub const PAPER_001: [(&str, usize); 2] = [("detergent_bottle", 232), ("coffee_pot", 110)];
@@ -39,41 +39,36 @@ pub fn counts(list: &[(&str, usize)]) -> Vec<(String, usize)> {
     list.iter().map(|(o, n)| ((*o).to_string(), *n)).collect()
 }
 
-/// The table of a dataset's mix: trials and verdicts per object and configuration.
-pub fn mix_table(title: &str, data: &Dataset) -> Result<Table, ExperimentError> {
-    let s = summarize(data);
-    let mut t = Table::new(title, tactus_io::summary::COLUMNS);
-    for ((object, config), c) in &s.groups {
-        t.push_row(vec![
-            Cell::text(object),
-            Cell::text(config.as_str()),
-            Cell::int(c.trials as i64),
-            Cell::int(c.verdicts[0] as i64),
-            Cell::int(c.verdicts[1] as i64),
-            Cell::int(c.verdicts[2] as i64),
-            Cell::int(c.verdicts[3] as i64),
-            Cell::percent(c.stable_share(), 0),
-            Cell::int(c.spikes as i64),
-        ])?;
-    }
-    t.push_row(vec![
-        Cell::text("all"),
-        Cell::text("all"),
-        Cell::int(s.total.trials as i64),
-        Cell::int(s.total.verdicts[0] as i64),
-        Cell::int(s.total.verdicts[1] as i64),
-        Cell::int(s.total.verdicts[2] as i64),
-        Cell::int(s.total.verdicts[3] as i64),
-        Cell::percent(s.total.stable_share(), 0),
-        Cell::int(s.total.spikes as i64),
-    ])?;
-    Ok(t)
+/// One of the world's datasets: what it is, what it holds and how it was made.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DatasetMix {
+    /// What the dataset is for (the paper's section).
+    pub title: String,
+    /// Its file name in the output directory.
+    pub file: String,
+    /// Trials and verdicts per object and configuration.
+    pub summary: Summary,
+    /// What this run collected, resumed or reused.
+    pub collection: CollectionReport,
 }
 
-/// Collects (or reuses) the demo's datasets and reports their mix.
-pub fn demo(ctx: &DemoContext, report: &mut Report) -> Result<(), ExperimentError> {
+/// The world section's results: its datasets, in the order they were collected.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WorldResults {
+    pub datasets: Vec<DatasetMix>,
+}
+
+/// Collects (or reuses) the demo's datasets and says what they hold.
+pub fn demo(ctx: &DemoContext) -> Result<WorldResults, ExperimentError> {
     let sdh = "sdh";
-    let (d001, r001) = ctx.dataset(
+    let mix =
+        |title: &str, file: &str, (data, collection): (Dataset, CollectionReport)| DatasetMix {
+            title: title.into(),
+            file: file.into(),
+            summary: summarize(&data),
+            collection,
+        };
+    let d001 = ctx.dataset(
         FILE_001,
         &ctx.params(sdh, Protocol::Explore),
         &counts(&PAPER_001),
@@ -83,30 +78,23 @@ pub fn demo(ctx: &DemoContext, report: &mut Report) -> Result<(), ExperimentErro
         direction: [0.0, 1.0, 0.0],
         extent: box_obj.size().y / 2.0 - 0.01,
     };
-    let (dedge, redge) =
-        ctx.dataset(FILE_001_EDGE, &ctx.params(sdh, edge), &[("box".into(), 50)])?;
+    let dedge = ctx.dataset(FILE_001_EDGE, &ctx.params(sdh, edge), &[("box".into(), 50)])?;
     let mut list002: Vec<(String, usize)> = counts(&PAPER_002_TRAINING);
     list002.extend(counts(&PAPER_002_NOVEL));
-    let (d002, r002) = ctx.dataset(FILE_002, &ctx.params(sdh, Protocol::Explore), &list002)?;
-    let tables = [
-        mix_table("Paper 001 IV-A: exploration around the seed grasps", &d001)?,
-        mix_table(
-            "Paper 001 IV-B: the box's top edge, middle to extremity",
-            &dedge,
-        )?,
-        mix_table("Paper 002 V: training and novel objects", &d002)?,
-    ];
-    let s = report.section("The simulated world (papers 001 and 002)");
-    s.paragraph(
-        "A Schunk SDH-2-like hand with six DSA tactile pads grasps catalog objects on a table: \
-         preshape open, guarded approach, constant closing torque until the fingers stop, record, \
-         lift 5 cm, hold. A grasp is stable unless the object slips more than 1 cm, rotates more \
-         than 10 degrees in the hand, or falls.",
-    );
-    for (t, r) in tables.iter().zip([&r001, &redge, &r002]) {
-        (ctx.print)(t);
-        s.table(t.clone());
-        s.paragraph(r.to_string());
-    }
-    Ok(())
+    let d002 = ctx.dataset(FILE_002, &ctx.params(sdh, Protocol::Explore), &list002)?;
+    Ok(WorldResults {
+        datasets: vec![
+            mix(
+                "Paper 001 IV-A: exploration around the seed grasps",
+                FILE_001,
+                d001,
+            ),
+            mix(
+                "Paper 001 IV-B: the box's top edge, middle to extremity",
+                FILE_001_EDGE,
+                dedge,
+            ),
+            mix("Paper 002 V: training and novel objects", FILE_002, d002),
+        ],
+    })
 }

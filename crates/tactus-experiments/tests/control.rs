@@ -1,16 +1,11 @@
 //! Paper 003's pick-and-place scenario end to end: a trial runs the controller through the
 //! `Hand` trait on the simulated ReFlex, records, replays, and the table is the same on one or
 //! two threads.
-mod common;
-
-use common::Scratch;
-use tactus_experiments::control::{
-    self, ControllerKind, PickPlaceConfig, TrialSetup, summaries, summary_csv, trials_csv,
-};
+use tactus_experiments::control::{self, ControllerKind, PickPlaceConfig, TrialSetup, summaries};
 use tactus_experiments::progress::Silent;
 use tactus_grasp::controller::{EventKind, Phase};
 use tactus_grasp::recording::Recording;
-use tactus_grasp::replay::ReplayRequest;
+use tactus_grasp::replay::{ReplayRequest, replay};
 use tactus_sim::Catalog;
 
 #[test]
@@ -19,8 +14,8 @@ fn a_trial_runs_the_controller_through_every_phase_and_records_it() {
     let cfg = PickPlaceConfig::default();
     let world = control::world(&catalog, &cfg, "water_bottle").unwrap();
     let setup = TrialSetup::draw(&cfg, &world.object, 3, 0);
-    let dir = Scratch::new("control-trial");
-    let path = dir.path("run.mcap");
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("run.mcap");
     let c = ControllerKind::Improved.config(cfg.sensor_rate_hz);
     let m = control::run_trial(&world, &cfg, &c, "improved", &setup, Some(&path)).unwrap();
     assert!(m.failure.is_none(), "{m:?}");
@@ -59,7 +54,7 @@ fn a_trial_runs_the_controller_through_every_phase_and_records_it() {
         lowpass_hz: vec![1.0, 5.0, 10.0],
         ..ReplayRequest::default()
     };
-    let e = control::recordings::replay_figures(&rec, &bad, &dir.path("a")).unwrap_err();
+    let e = replay(&rec, &bad).unwrap_err();
     assert!(e.to_string().contains("Nyquist"), "{e}");
     let ok = ReplayRequest {
         lowpass_hz: vec![1.0, 5.0, 9.0],
@@ -67,11 +62,9 @@ fn a_trial_runs_the_controller_through_every_phase_and_records_it() {
         rate_hz: Some(100.0),
         finger: 0,
     };
-    let figures = control::recordings::replay_figures(&rec, &ok, &dir.path("b")).unwrap();
-    assert_eq!(figures.len(), 2);
-    for (f, _) in &figures {
-        assert!(f.svg.is_file() && f.png.is_file());
-    }
+    let r = replay(&rec, &ok).unwrap();
+    assert_eq!((r.lowpass.len(), r.highpass.len()), (3, 4));
+    assert_eq!(r.time.len(), r.pressure[0].len());
 }
 
 #[test]
@@ -107,8 +100,7 @@ fn the_table_is_the_same_on_one_or_two_threads() {
     assert_eq!(one[2].controller, "improved");
     let rows = summaries(&one);
     assert_eq!(rows.len(), 2);
-    assert_eq!(summary_csv(&rows).unwrap().lines().count(), 3);
-    assert_eq!(trials_csv(&one).unwrap().lines().count(), 5);
+    assert_eq!(rows.iter().map(|r| r.trials).sum::<usize>(), 4);
 }
 
 /// The improved controller's reason to exist, on the table's own seeded trials (seed 1, the
@@ -147,10 +139,6 @@ fn the_improved_controller_places_the_can_the_faithful_one_drops() {
             );
         }
     }
-    // The stages table counts each lost object once, in its stage.
-    let t = control::stages_table("stages", &results).unwrap();
-    let text = t.to_terminal();
-    assert_eq!(text.matches("pringles_can").count(), 2, "{text}");
     let dropped = results.iter().filter(|m| m.dropped).count();
     let lost: usize = ScriptStage::ALL
         .iter()
@@ -186,44 +174,4 @@ fn bad_scenarios_are_refused() {
     assert!(e.to_string().contains("stifness"), "{e}");
     let weld = PickPlaceConfig::from_toml("wrist = { kind = \"weld\" }").unwrap();
     assert_eq!(weld.wrist.impedance(), None);
-}
-
-#[test]
-fn the_demo_section_writes_its_table_csv_recordings_and_figures() {
-    use tactus_experiments::demo::{Budget, DemoContext};
-    use tactus_experiments::report::{Report, Table};
-    let catalog = Catalog::default_catalog().unwrap();
-    let dir = Scratch::new("control-demo");
-    let printed = std::cell::Cell::new(0);
-    let print = |_: &Table| printed.set(printed.get() + 1);
-    let note = |_: &str| {};
-    let ctx = DemoContext {
-        out: dir.0.clone(),
-        seed: 1,
-        catalog: &catalog,
-        progress: &Silent,
-        budget: Budget::Reduced,
-        print: &print,
-        note: &note,
-    };
-    let mut report = Report::new("control demo");
-    control::demo(&ctx, &mut report).unwrap();
-    assert_eq!(printed.get(), 1);
-    let html = std::fs::read_to_string(report.write(&dir.0).unwrap()).unwrap();
-    assert!(html.contains("Paper 003"));
-    for f in [
-        "pick_place_summary.csv",
-        "pick_place_trials.csv",
-        "control_a.mcap",
-        "control_b.mcap",
-        "control_a_lowpass.svg",
-        "control_b_highpass.png",
-    ] {
-        assert!(dir.path(f).is_file(), "{f}");
-    }
-    let trials = std::fs::read_to_string(dir.path("pick_place_trials.csv")).unwrap();
-    assert_eq!(
-        trials.lines().count(),
-        1 + 2 * control::CLASSES.len() * control::trials_for(Budget::Reduced)
-    );
 }

@@ -23,13 +23,12 @@ use tactus_sim::mjcf::WorldOptions;
 use tactus_sim::{Catalog, HandModel, Scene};
 
 pub use config::PickPlaceConfig;
-pub use metrics::{ClassSummary, stages_table, summaries, summary_csv, table, trials_csv};
+pub use metrics::{ClassSummary, LOSS_STAGES, groups, summaries};
 pub use trial::{ScriptStage, TrialMetrics, TrialSetup, World, run_trial};
 
 use crate::demo::{Budget, DemoContext};
 use crate::error::ExperimentError;
 use crate::progress::Progress;
-use crate::report::{Report, Table};
 
 /// The object classes of the pick-and-place table: two catalog objects of paper 002 and paper
 /// 003's water bottle, a light fragile one and a heavy low-friction one.
@@ -187,25 +186,6 @@ impl Batch<'_> {
         progress.finish();
         results
     }
-
-    /// Runs the batch and tables it: the trials, their summaries, the pick-and-place table. The
-    /// same seed gives the same table on any number of threads.
-    pub fn measure(
-        &self,
-        progress: &dyn Progress,
-    ) -> Result<(Vec<TrialMetrics>, Vec<ClassSummary>, Table), ExperimentError> {
-        let results = self.run(progress)?;
-        let rows = summaries(&results);
-        let t = table(
-            &format!(
-                "Paper 003: pick and place on a simulated {} at {} Hz, {} trials per object \
-                 and controller (seed {})",
-                self.cfg.hand, self.cfg.sensor_rate_hz, self.trials, self.seed
-            ),
-            &rows,
-        )?;
-        Ok((results, rows, t))
-    }
 }
 
 /// The faithful and the improved controller, labelled, for a hand sampled at `rate_hz`.
@@ -224,12 +204,28 @@ pub fn trials_for(budget: Budget) -> usize {
     }
 }
 
-/// The pick-and-place section of the demo: a short table (faithful against improved) and the
-/// replays of experiments A and B.
-pub fn demo(ctx: &DemoContext, report: &mut Report) -> Result<(), ExperimentError> {
+/// What the pick-and-place part of the demo found.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ControlResults {
+    /// The scenario's configuration (hand, sensor rate, script).
+    pub cfg: PickPlaceConfig,
+    /// Trials per object and controller, and their seed.
+    pub trials: usize,
+    pub seed: u64,
+    /// Every trial, in (object, controller, index) order.
+    pub results: Vec<TrialMetrics>,
+    /// Their summaries per object and controller.
+    pub summaries: Vec<ClassSummary>,
+    /// Experiments A and B of section 3.2, recorded and replayed.
+    pub recordings: Vec<recordings::DemoRecording>,
+}
+
+/// The pick-and-place part of the demo: the seeded trials (faithful against improved) and the
+/// recordings of experiments A and B with their replays.
+pub fn demo(ctx: &DemoContext) -> Result<ControlResults, ExperimentError> {
     let cfg = PickPlaceConfig::default();
     let trials = trials_for(ctx.budget);
-    let (results, rows, t) = Batch {
+    let results = Batch {
         catalog: ctx.catalog,
         cfg: &cfg,
         objects: &CLASSES,
@@ -237,36 +233,17 @@ pub fn demo(ctx: &DemoContext, report: &mut Report) -> Result<(), ExperimentErro
         trials,
         seed: ctx.seed,
     }
-    .measure(ctx.progress)?;
-    (ctx.print)(&t);
-    std::fs::create_dir_all(&ctx.out).map_err(|e| ExperimentError::io(&ctx.out, e))?;
-    for (name, text) in [
-        ("pick_place_summary.csv", summary_csv(&rows)?),
-        ("pick_place_trials.csv", trials_csv(&results)?),
-    ] {
-        crate::atomic::write(&ctx.path(name), text.as_bytes())?;
-    }
-    let figures = recordings::demo_figures(ctx)?;
-    let s = report.section("Paper 003: the tactile pick-and-place controller");
-    s.paragraph(
-        "A simulated ReFlex TakkTile 2 (tendon-driven fingers with compliant flexures, 14 \
-         TakkTile sensors a finger read at 20 Hz, a palm accelerometer) picks each object from \
-         the table, carries it through a hold point where it is knocked and pulled, and places \
-         it on a platform. The faithful controller uses Table 2.1 as printed; the improved one \
-         is tactus_experiments::control::improved() (a grip of three times the contact \
-         pressure, a slip threshold that can fire at 20 Hz, a placement detector that waits \
-         out the arm's start of descent). Both run the same seeded trials. Run `tactus control \
-         table` for the full 50 trials per class.",
-    );
-    s.table(t);
-    s.table(stages_table(
-        "Where the pick-and-place trials went wrong",
-        &results,
-    )?);
-    for (f, caption) in &figures {
-        s.figure(f, caption.clone());
-    }
-    Ok(())
+    .run(ctx.progress)?;
+    let summaries = summaries(&results);
+    let recordings = recordings::demo_recordings(ctx)?;
+    Ok(ControlResults {
+        cfg,
+        trials,
+        seed: ctx.seed,
+        results,
+        summaries,
+        recordings,
+    })
 }
 
 #[cfg(test)]

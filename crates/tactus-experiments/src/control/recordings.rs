@@ -27,9 +27,6 @@ use super::trial::{TrialSetup, palm_down, prepare};
 use super::{ControllerKind, world};
 use crate::demo::DemoContext;
 use crate::error::ExperimentError;
-use crate::plot::{
-    EventMarker, Rendered, TimeSeriesChart, TimeSeriesPanel, TimeSeriesTrace, render,
-};
 
 /// Which of the thesis's recordings.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -44,6 +41,14 @@ impl Experiment {
         match self {
             Experiment::A => ("reflex1", 20.0, ControllerKind::Faithful, 2),
             Experiment::B => ("reflex2", 100.0, ControllerKind::Improved, 3),
+        }
+    }
+
+    /// The demo's file stem of the recording and its figures.
+    pub fn stem(self) -> &'static str {
+        match self {
+            Experiment::A => "control_a",
+            Experiment::B => "control_b",
         }
     }
 
@@ -293,168 +298,33 @@ impl CycleObserver for Watching<'_> {
     }
 }
 
-/// At most this many sensors go in one chart (the palette's colours).
-const MAX_TRACES: usize = 8;
-
-fn markers(r: &Replay) -> Vec<EventMarker> {
-    let mut m: Vec<EventMarker> = Vec::new();
-    let e = &r.events;
-    for (times, label) in [
-        (&e.contact, "contact"),
-        (&e.release, "release"),
-        (&e.touch_down, "touch-down"),
-    ] {
-        m.extend(times.iter().map(|&t| EventMarker::new(t, label)));
-    }
-    let (t0, t1) = (r.time[0], r.time[r.time.len() - 1]);
-    m.retain(|e| e.time >= t0 && e.time <= t1);
-    m.sort_by(|a, b| a.time.total_cmp(&b.time));
-    m
+/// A recording of the demo and its replay through the filters the thesis applied.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DemoRecording {
+    pub experiment: Experiment,
+    /// The MCAP file.
+    pub path: PathBuf,
+    pub request: ReplayRequest,
+    pub replay: Replay,
 }
 
-/// The experiment A chart (Fig. 3.1's analogue): the finger's raw sensors, then one panel per
-/// low-pass cutoff. Sensors that never rise above a few counts are left out when there are more
-/// than the palette can tell apart; the caption says how many.
-pub fn lowpass_chart(
-    r: &Replay,
-    title: &str,
-) -> Result<(TimeSeriesChart, String), ExperimentError> {
-    let peak = |s: &[f64]| s.iter().copied().fold(0.0, f64::max);
-    let mut order: Vec<usize> = (0..r.pressure.len()).collect();
-    order.sort_by(|&a, &b| peak(&r.pressure[b]).total_cmp(&peak(&r.pressure[a])));
-    let mut shown: Vec<usize> = order.into_iter().take(MAX_TRACES).collect();
-    shown.sort_unstable();
-    let traces = |series: &[Vec<f64>]| -> Vec<TimeSeriesTrace> {
-        shown
-            .iter()
-            .map(|&j| TimeSeriesTrace {
-                name: format!("sensor {}", j + 1),
-                values: series[j].clone(),
-            })
-            .collect()
-    };
-    let mut panels = vec![TimeSeriesPanel {
-        title: "unfiltered".into(),
-        y_label: "counts".into(),
-        traces: traces(&r.pressure),
-    }];
-    for lp in &r.lowpass {
-        panels.push(TimeSeriesPanel {
-            title: format!("low-pass {} Hz", lp.cutoff_hz),
-            y_label: "counts".into(),
-            traces: traces(&lp.sensors),
-        });
-    }
-    let left = r.pressure.len() - shown.len();
-    let note = if left > 0 {
-        format!(
-            " The {left} least active of the finger's {} sensors are not drawn.",
-            r.pressure.len()
-        )
-    } else {
-        String::new()
-    };
-    Ok((
-        TimeSeriesChart {
-            title: title.into(),
-            time_label: "time [s]".into(),
-            time: r.time.clone(),
-            panels,
-            events: markers(r),
-        },
-        note,
-    ))
-}
-
-/// The experiment B chart (Fig. 3.2's analogue): `|a|`, then `|a~|` at each high-pass cutoff.
-pub fn highpass_chart(r: &Replay, title: &str) -> Result<TimeSeriesChart, ExperimentError> {
-    let accel = r.accel_magnitude.as_ref().ok_or_else(|| {
-        ExperimentError::Params("the recording has no palm acceleration to high-pass".into())
-    })?;
-    let mut panels = vec![TimeSeriesPanel {
-        title: "unfiltered".into(),
-        y_label: "|a| [m/s^2]".into(),
-        traces: vec![TimeSeriesTrace {
-            name: "|a|".into(),
-            values: accel.clone(),
-        }],
-    }];
-    for hp in &r.highpass {
-        panels.push(TimeSeriesPanel {
-            title: format!("high-pass {} Hz", hp.cutoff_hz),
-            y_label: "|a~| [m/s^2]".into(),
-            traces: vec![TimeSeriesTrace {
-                name: "|a~|".into(),
-                values: hp.magnitude.clone(),
-            }],
-        });
-    }
-    Ok(TimeSeriesChart {
-        title: title.into(),
-        time_label: "time [s]".into(),
-        time: r.time.clone(),
-        panels,
-        events: markers(r),
-    })
-}
-
-/// Replays `recording` with `request` and draws the charts it calls for into `<stem>_lowpass`
-/// and `<stem>_highpass` (SVG and PNG). Returns the rendered files with their captions.
-pub fn replay_figures(
-    recording: &Recording,
-    request: &ReplayRequest,
-    stem: &Path,
-) -> Result<Vec<(Rendered, String)>, ExperimentError> {
-    let r = replay(recording, request)?;
-    let suffix = |s: &str| {
-        let mut p = stem.as_os_str().to_owned();
-        p.push(s);
-        PathBuf::from(p)
-    };
-    let notes = r.notes.join(" ");
+/// Records experiments A and B into the demo's output directory (`control_a.mcap`,
+/// `control_b.mcap`) and replays them.
+pub fn demo_recordings(ctx: &DemoContext) -> Result<Vec<DemoRecording>, ExperimentError> {
+    std::fs::create_dir_all(&ctx.out).map_err(|e| ExperimentError::io(&ctx.out, e))?;
     let mut out = Vec::new();
-    if !r.lowpass.is_empty() {
-        let (chart, note) = lowpass_chart(
-            &r,
-            &format!("Finger {} pressures, low-passed", request.finger + 1),
-        )?;
-        let rendered = render(&chart.into(), &suffix("_lowpass"))?;
-        out.push((
-            rendered,
-            format!(
-                "Paper 003 Fig. 3.1 analogue: first-order Butterworth low-pass of finger {}'s \
-                 sensors at {:.0} Hz sampling; dotted lines mark contact and release.{note} \
-                 {notes}",
-                request.finger + 1,
-                r.rate_hz
-            ),
-        ));
-    }
-    if !r.highpass.is_empty() {
-        let chart = highpass_chart(&r, "Palm acceleration, high-passed")?;
-        let rendered = render(&chart.into(), &suffix("_highpass"))?;
-        out.push((
-            rendered,
-            format!(
-                "Paper 003 Fig. 3.2 analogue: |a~| of the palm acceleration through first-order \
-                 Butterworth high-passes at {:.0} Hz sampling, against |a|; lines mark the \
-                 controller's contact, touch-down and release events. {notes}",
-                r.rate_hz
-            ),
-        ));
+    for experiment in [Experiment::A, Experiment::B] {
+        let path = ctx.path(&format!("{}.mcap", experiment.stem()));
+        record(ctx.catalog, experiment, &path, ctx.seed)?;
+        let rec = Recording::open(&path)?;
+        let request = experiment.request();
+        let replay = replay(&rec, &request)?;
+        out.push(DemoRecording {
+            experiment,
+            path,
+            request,
+            replay,
+        });
     }
     Ok(out)
-}
-
-/// Records experiments A and B into the demo's output directory and draws their replays.
-pub fn demo_figures(ctx: &DemoContext) -> Result<Vec<(Rendered, String)>, ExperimentError> {
-    std::fs::create_dir_all(&ctx.out).map_err(|e| ExperimentError::io(&ctx.out, e))?;
-    let mut figures = Vec::new();
-    for (which, name) in [(Experiment::A, "control_a"), (Experiment::B, "control_b")] {
-        let path = ctx.path(&format!("{name}.mcap"));
-        record(ctx.catalog, which, &path, ctx.seed)?;
-        let rec = Recording::open(&path)?;
-        figures.extend(replay_figures(&rec, &which.request(), &ctx.path(name))?);
-    }
-    Ok(figures)
 }

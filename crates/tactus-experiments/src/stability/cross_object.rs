@@ -26,7 +26,6 @@ use tactus_learn::validate::{BinaryMetrics, Fold};
 use tactus_sim::Catalog;
 
 use crate::error::ExperimentError;
-use crate::report::{Cell, Table};
 
 /// Descriptor names of the object block, in column order.
 pub const DESCRIPTORS: [&str; 4] = ["size_x", "size_y", "size_z", "mass"];
@@ -268,50 +267,6 @@ pub fn study(
     })
 }
 
-/// The study as a table: a row per model, accuracy and Brier on the novel grasps, accuracy per
-/// novel object, and the leave-one-object-out accuracy that chose it.
-pub fn table(study: &CrossObjectStudy) -> Result<Table, ExperimentError> {
-    let mut header = vec![
-        "model".to_string(),
-        "held-out-object CV".to_string(),
-        "novel accuracy".to_string(),
-        "novel Brier".to_string(),
-    ];
-    header.extend(study.novel.iter().cloned());
-    header.push("setting".into());
-    let mut t = Table::new(
-        format!(
-            "One model for the catalog ({}): trained on {} ({} grasps), tested on the novel {} \
-             ({} grasps, {} stable)",
-            study.variant.label(),
-            study.training.join(", "),
-            study.n_train,
-            study.novel.join(", "),
-            study.n_novel,
-            study.novel_stable
-        ),
-        header,
-    );
-    for s in &study.scores {
-        let mut row = vec![
-            Cell::text(&s.model),
-            Cell::percent(s.held_out_object_accuracy, 1),
-            Cell::percent(s.novel.accuracy, 1),
-            Cell::real(s.novel.brier, 3),
-        ];
-        row.extend(s.per_object.iter().map(|&a| {
-            if a.is_nan() {
-                Cell::missing()
-            } else {
-                Cell::percent(a, 0)
-            }
-        }));
-        row.push(Cell::text(&s.setting));
-        t.push_row(row)?;
-    }
-    Ok(t)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -359,9 +314,6 @@ mod tests {
         assert_eq!(klr.per_object.len(), 1);
         // The rule is the same on every object: KLR must carry it over.
         assert!(klr.novel.accuracy > 0.8, "{klr:?}");
-        let t = table(&s).unwrap();
-        assert_eq!(t.rows().len(), 5);
-        assert!(t.title().contains("mug"));
         // The novel objects need catalog descriptors.
         let e = study(
             &recs,

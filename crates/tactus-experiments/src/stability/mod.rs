@@ -4,20 +4,18 @@
 //!   three variants and the baselines in the same folds, and the learning curves of Fig. 6;
 //! - [`cross_object`]: beyond the paper, one model for the catalog (object identity and size
 //!   as features), scored on paper 002's novel objects that it never saw;
-//! - [`calibration`]: Brier scores and reliability diagrams of all of them;
 //! - [`source`]: the data paths of `tactus stability` (a grasp dataset, or a user's CSV);
-//! - [`demo`]: the section of `tactus demo` that runs everything on the world's datasets.
+//! - [`demo`]: paper 001's part of `tactus demo`, everything on the world's datasets.
 //!
 //! Every experiment takes its grids and repeats from [`ExperimentParams`]:
 //! [`ExperimentParams::for_budget`] gives the paper's under [`Budget::Full`] and shorter
 //! learning curves under [`Budget::Reduced`] (documented there).
-pub mod calibration;
 pub mod cross_object;
 mod demo_section;
 pub mod source;
 pub mod study;
-#[cfg(test)]
-mod testdata;
+#[cfg(any(test, feature = "testing"))]
+pub mod testdata;
 
 use serde::{Deserialize, Serialize};
 use tactus_core::GraspRecord;
@@ -25,7 +23,7 @@ use tactus_grasp::stability::{StabilityParams, Variant};
 use tactus_learn::validate::LearningCurveParams;
 
 use crate::demo::Budget;
-pub use demo_section::demo;
+pub use demo_section::{StabilityResults, demo};
 
 /// Paper 001, Table I: correct classification rates of ten-fold cross-validation, in the order
 /// of [`Variant::ALL`] (tactile only, pose only, both).

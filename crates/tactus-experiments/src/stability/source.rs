@@ -362,8 +362,8 @@ impl Predictions {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::stability::study::tests::small_params;
     use crate::stability::testdata;
+    use crate::stability::testdata::small_params;
     use tactus_grasp::stability::{GridPoint, train};
 
     fn point() -> GridPoint {

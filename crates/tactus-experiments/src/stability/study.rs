@@ -7,11 +7,9 @@ use tactus_grasp::stability::{
 };
 use tactus_learn::validate::{CurvePoint, LearningCurveParams};
 
-use super::{records_of, variant_key};
+use super::records_of;
 use crate::error::ExperimentError;
-use crate::plot::{LineChart, LineSeries};
 use crate::progress::Progress;
-use crate::report::{Cell, Table, Value};
 
 /// One variant of one object: KLR's grid search and the baselines, in the same folds.
 #[derive(Debug, Clone, PartialEq)]
@@ -106,107 +104,6 @@ pub fn study_object(
     })
 }
 
-fn point_text(p: &GridPoint) -> String {
-    let mut parts = Vec::new();
-    if let Some(s) = p.sigma_t {
-        parts.push(format!("σt {s}"));
-    }
-    if let Some(s) = p.sigma_a {
-        parts.push(format!("σa {:.0}°", s.to_degrees()));
-    }
-    parts.push(format!("c {}", p.c));
-    parts.join(", ")
-}
-
-/// Table I's layout for some object studies: a row per object and variant with KLR's rate
-/// beside the paper's (`paper(object, variant)`), the baselines' rates in the same folds, and
-/// the grid point chosen.
-pub fn rates_table(
-    title: &str,
-    studies: &[ObjectStudy],
-    paper: &dyn Fn(&str, Variant) -> Option<f64>,
-) -> Result<Table, ExperimentError> {
-    let mut t = Table::new(
-        title,
-        [
-            "object",
-            "grasps",
-            "features",
-            "KLR",
-            "majority",
-            "logistic",
-            "kNN",
-            "KLR grid point",
-        ],
-    );
-    for s in studies {
-        for v in &s.variants {
-            let (point, _) = v.cv.best();
-            t.push_row(vec![
-                Cell::text(&s.object),
-                Cell::text(format!("{} ({} stable)", s.n, s.n_stable)),
-                Cell::text(v.variant.label()),
-                Cell::compared(
-                    Value::percent(v.accuracy(), 1),
-                    paper(&s.object, v.variant).map(|p| Value::percent(p, 0)),
-                ),
-                Cell::percent(v.baselines.majority.pooled.accuracy, 1),
-                Cell::percent(v.baselines.logistic.best().1.pooled.accuracy, 1),
-                Cell::percent(v.baselines.knn.best().1.pooled.accuracy, 1),
-                Cell::text(point_text(point)),
-            ])?;
-        }
-    }
-    Ok(t)
-}
-
-/// Plain sentences on how KLR compares with the paper and with the baselines, for the report.
-pub fn verdicts(
-    studies: &[ObjectStudy],
-    paper: &dyn Fn(&str, Variant) -> Option<f64>,
-) -> Vec<String> {
-    let mut out = Vec::new();
-    for s in studies {
-        for v in &s.variants {
-            let ours = v.accuracy();
-            let mut line = format!(
-                "{}, {}: KLR {:.1}%",
-                s.object,
-                v.variant.label(),
-                100.0 * ours
-            );
-            if let Some(p) = paper(&s.object, v.variant) {
-                let diff = 100.0 * (ours - p);
-                line.push_str(&if diff.abs() < 0.05 {
-                    format!(", equal to the paper's {:.0}%", 100.0 * p)
-                } else if diff > 0.0 {
-                    format!(", {diff:.1} points above the paper's {:.0}%", 100.0 * p)
-                } else {
-                    format!(", {:.1} points below the paper's {:.0}%", -diff, 100.0 * p)
-                });
-            }
-            let (name, b) = v.best_baseline();
-            let margin = 100.0 * (ours - b);
-            line.push_str(&if margin > 0.0 {
-                format!(
-                    "; KLR wins over the best baseline ({name}, {:.1}%) by {margin:.1} points.",
-                    100.0 * b
-                )
-            } else if margin == 0.0 {
-                format!("; the best baseline ({name}) ties with it.")
-            } else {
-                format!(
-                    "; KLR loses to {name} ({:.1}%) by {:.1} points.",
-                    100.0 * b,
-                    -margin
-                )
-            });
-            out.push(line);
-        }
-    }
-    out
-}
-
 /// One learning curve of Fig. 6: a variant of an object at its Table I grid point.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Curve {
@@ -284,68 +181,11 @@ pub fn learning_curves(
     curves
 }
 
-/// Fig. 6 for one object: mean accuracy against the share of the data, one standard
-/// deviation shaded, a line per variant.
-pub fn curve_chart(object: &str, curves: &[Curve]) -> LineChart {
-    LineChart {
-        title: format!("Fig. 6: {object}, accuracy against the amount of data"),
-        x_label: "share of the collected grasps (%)".into(),
-        y_label: "10-fold CV accuracy".into(),
-        series: curves
-            .iter()
-            .map(|c| {
-                LineSeries::with_std(
-                    c.variant.label(),
-                    c.points.iter().map(|p| 100.0 * p.fraction).collect(),
-                    c.points.iter().map(|p| p.mean).collect(),
-                    c.points.iter().map(|p| p.std).collect(),
-                )
-            })
-            .collect(),
-        y_range: Some((0.0, 1.0)),
-    }
-}
-
-/// The curves' numbers as a table: mean and standard deviation per fraction and variant.
-pub fn curve_table(object: &str, curves: &[Curve]) -> Result<Table, ExperimentError> {
-    let mut header = vec!["share".to_string(), "grasps".to_string()];
-    header.extend(curves.iter().map(|c| variant_key(c.variant).to_string()));
-    let mut t = Table::new(format!("Fig. 6 ({object}): accuracy, mean ± std"), header);
-    let Some(first) = curves.first() else {
-        return Ok(t);
-    };
-    for (i, p) in first.points.iter().enumerate() {
-        let mut row = vec![Cell::percent(p.fraction, 0), Cell::int(p.n as i64)];
-        row.extend(
-            curves
-                .iter()
-                .map(|c| Cell::mean_std(c.points[i].mean, c.points[i].std, 3)),
-        );
-        t.push_row(row)?;
-    }
-    Ok(t)
-}
-
 #[cfg(test)]
-pub(crate) mod tests {
+mod tests {
     use super::*;
     use crate::progress::Silent;
-    use crate::stability::testdata;
-
-    pub(crate) fn small_params() -> StabilityParams {
-        StabilityParams {
-            sigma_t: vec![1.0, 3.0],
-            c: vec![1.0, 0.01],
-            ..StabilityParams::default()
-        }
-    }
-
-    /// A study of 60 synthetic grasps, the rates table beside made-up paper numbers.
-    pub(crate) fn small_study() -> (Vec<GraspRecord>, ObjectStudy) {
-        let recs = testdata::records(&["detergent_bottle", "mug"], 60);
-        let s = study_object(&recs, "detergent_bottle", &small_params(), &Silent).unwrap();
-        (recs, s)
-    }
+    use crate::stability::testdata::{small_params, small_study};
 
     #[test]
     fn study_runs_every_variant_in_shared_folds() {
@@ -355,13 +195,6 @@ pub(crate) mod tests {
         let both = s.variant(Variant::TactilePose).unwrap();
         // The synthetic rule needs both modalities: the joint kernel beats the majority.
         assert!(both.accuracy() > both.baselines.majority.pooled.accuracy + 0.1);
-        let paper = |_: &str, v: Variant| (v == Variant::Pose).then_some(0.9);
-        let t = rates_table("Table I", std::slice::from_ref(&s), &paper).unwrap();
-        assert_eq!(t.rows().len(), 3);
-        let lines = verdicts(std::slice::from_ref(&s), &paper);
-        assert_eq!(lines.len(), 3);
-        assert!(lines[1].contains("paper's 90%"), "{}", lines[1]);
-        assert!(lines.iter().all(|l| l.contains("KLR")));
         // Deterministic.
         assert_eq!(format!("{s:?}"), format!("{:?}", small_study().1));
     }
@@ -380,12 +213,6 @@ pub(crate) mod tests {
         assert_eq!(curves[0].skipped_fractions, vec![0.1]);
         assert_eq!(curves[0].points.len(), 2);
         assert_eq!(curves[0].points[1].n, 60);
-        let t = curve_table("detergent_bottle", &curves).unwrap();
-        assert_eq!(t.rows().len(), 2);
-        let dir = tempfile::tempdir().unwrap();
-        let chart = crate::plot::Chart::from(curve_chart("detergent_bottle", &curves));
-        let r = crate::plot::render(&chart, &dir.path().join("fig6")).unwrap();
-        assert!(r.png.exists() && r.svg.exists());
         let tiny = LearningCurveParams {
             fractions: vec![0.05],
             ..curve

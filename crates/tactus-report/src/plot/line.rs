@@ -15,7 +15,7 @@ use super::frame::{
 };
 use super::theme::{Theme, series_color};
 use super::{Figure, Sizes, Spread};
-use crate::error::ExperimentError;
+use crate::error::ReportError;
 
 /// Several series against a shared numeric x axis.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -80,7 +80,7 @@ impl Figure for LineChart {
         &self.title
     }
 
-    fn plan(&self) -> Result<Plan, ExperimentError> {
+    fn plan(&self) -> Result<Plan, ReportError> {
         let check = Check::new(&self.title);
         check.series_count("series", self.series.len())?;
         let mut xs = Vec::new();

@@ -12,7 +12,7 @@ impl Scratch {
     pub fn new(name: &str) -> Self {
         // Tests run on parallel threads of one process: the counter keeps their dirs apart.
         let dir = std::env::temp_dir().join(format!(
-            "tactus-experiments-{name}-{}-{}",
+            "tactus-report-{name}-{}-{}",
             std::process::id(),
             NEXT.fetch_add(1, Ordering::Relaxed)
         ));

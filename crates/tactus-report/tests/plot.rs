@@ -2,8 +2,8 @@
 mod common;
 
 use common::{Scratch, check_xml, png_size};
-use tactus_experiments::ExperimentError;
-use tactus_experiments::plot::{
+use tactus_report::ReportError;
+use tactus_report::plot::{
     BarChart, BarSeries, Chart, EventMarker, Heatmap, HeatmapGrid, HeatmapPanel, LineChart,
     LineSeries, ReliabilityBin, ReliabilityCurve, ReliabilityDiagram, RenderOptions, ScatterPlot,
     ScatterSeries, Spread, TimeSeriesChart, TimeSeriesPanel, TimeSeriesTrace, render, render_with,
@@ -222,7 +222,7 @@ fn options_set_size_and_scale_and_dotted_stems_keep_their_dots() {
     ] {
         let err = render_with(&scatter().into(), &dir.path("bad"), &bad).unwrap_err();
         assert!(
-            matches!(err, ExperimentError::InvalidChart { .. }),
+            matches!(err, ReportError::InvalidChart { .. }),
             "{bad:?}: {err}"
         );
     }
@@ -277,7 +277,7 @@ fn constant_and_single_point_series_render() {
     render(&zeros.into(), &dir.path("zeros")).unwrap();
 }
 
-fn refused(chart: impl Into<Chart>) -> ExperimentError {
+fn refused(chart: impl Into<Chart>) -> ReportError {
     let dir = Scratch::new("refused");
     let chart = chart.into();
     let err = render(&chart, &dir.path("x")).expect_err("chart should be refused");
@@ -290,7 +290,7 @@ fn nan_in_a_series_is_a_typed_error() {
     let mut chart = line();
     chart.series[0].y[2] = f64::NAN;
     match refused(chart) {
-        ExperimentError::NonFinite { what, index, .. } => {
+        ReportError::NonFinite { what, index, .. } => {
             assert!(what.contains("SVM") && what.contains('y'), "{what}");
             assert_eq!(index, 2);
         }
@@ -298,16 +298,16 @@ fn nan_in_a_series_is_a_typed_error() {
     }
     let mut chart = scatter();
     chart.series[0].x[0] = f64::INFINITY;
-    assert!(matches!(refused(chart), ExperimentError::NonFinite { .. }));
+    assert!(matches!(refused(chart), ReportError::NonFinite { .. }));
     let mut chart = time_series();
     chart.panels[1].traces[0].values[5] = f64::NAN;
-    assert!(matches!(refused(chart), ExperimentError::NonFinite { .. }));
+    assert!(matches!(refused(chart), ReportError::NonFinite { .. }));
     let mut chart = heatmap();
     chart.values[3] = f64::NEG_INFINITY;
-    assert!(matches!(refused(chart), ExperimentError::NonFinite { .. }));
+    assert!(matches!(refused(chart), ReportError::NonFinite { .. }));
     let mut chart = bars();
     chart.series[0].values[1] = f64::NAN;
-    assert!(matches!(refused(chart), ExperimentError::NonFinite { .. }));
+    assert!(matches!(refused(chart), ReportError::NonFinite { .. }));
 }
 
 #[test]
@@ -316,28 +316,28 @@ fn empty_data_is_a_typed_error() {
         series: vec![],
         ..line()
     };
-    assert!(matches!(refused(chart), ExperimentError::EmptyData { .. }));
+    assert!(matches!(refused(chart), ReportError::EmptyData { .. }));
     let chart = LineChart {
         series: vec![LineSeries::new("empty", vec![], vec![])],
         ..line()
     };
-    assert!(matches!(refused(chart), ExperimentError::EmptyData { .. }));
+    assert!(matches!(refused(chart), ReportError::EmptyData { .. }));
     let chart = BarChart {
         groups: vec![],
         ..bars()
     };
-    assert!(matches!(refused(chart), ExperimentError::EmptyData { .. }));
+    assert!(matches!(refused(chart), ReportError::EmptyData { .. }));
     let chart = Heatmap {
         rows: 0,
         values: vec![],
         ..heatmap()
     };
-    assert!(matches!(refused(chart), ExperimentError::EmptyData { .. }));
+    assert!(matches!(refused(chart), ReportError::EmptyData { .. }));
     let chart = TimeSeriesChart {
         panels: vec![],
         ..time_series()
     };
-    assert!(matches!(refused(chart), ExperimentError::EmptyData { .. }));
+    assert!(matches!(refused(chart), ReportError::EmptyData { .. }));
     let empty_bins = ReliabilityCurve {
         name: "none".into(),
         bins: vec![ReliabilityBin {
@@ -349,7 +349,7 @@ fn empty_data_is_a_typed_error() {
         }],
     };
     let chart = ReliabilityDiagram::new("empty", vec![empty_bins]);
-    assert!(matches!(refused(chart), ExperimentError::EmptyData { .. }));
+    assert!(matches!(refused(chart), ReportError::EmptyData { .. }));
 }
 
 #[test]
@@ -360,7 +360,7 @@ fn mismatched_lengths_are_a_typed_error() {
     assert!(
         matches!(
             err,
-            ExperimentError::LengthMismatch {
+            ReportError::LengthMismatch {
                 expected: 4,
                 found: 3,
                 ..
@@ -370,30 +370,18 @@ fn mismatched_lengths_are_a_typed_error() {
     );
     let mut chart = line();
     chart.series[0].spread = Some(Spread::Symmetric(vec![0.1]));
-    assert!(matches!(
-        refused(chart),
-        ExperimentError::LengthMismatch { .. }
-    ));
+    assert!(matches!(refused(chart), ReportError::LengthMismatch { .. }));
     let mut chart = bars();
     chart.series[1].values.push(0.5);
-    assert!(matches!(
-        refused(chart),
-        ExperimentError::LengthMismatch { .. }
-    ));
+    assert!(matches!(refused(chart), ReportError::LengthMismatch { .. }));
     let mut chart = heatmap();
     chart.values.push(1.0);
-    assert!(matches!(
-        refused(chart),
-        ExperimentError::LengthMismatch { .. }
-    ));
+    assert!(matches!(refused(chart), ReportError::LengthMismatch { .. }));
     let mut chart = time_series();
     chart.panels[0].traces[1].values.truncate(10);
-    assert!(matches!(
-        refused(chart),
-        ExperimentError::LengthMismatch { .. }
-    ));
+    assert!(matches!(refused(chart), ReportError::LengthMismatch { .. }));
     let err = ReliabilityCurve::from_predictions("m", &[0.2, 0.4], &[true], 5).unwrap_err();
-    assert!(matches!(err, ExperimentError::LengthMismatch { .. }));
+    assert!(matches!(err, ReportError::LengthMismatch { .. }));
 }
 
 #[test]
@@ -401,84 +389,51 @@ fn inconsistent_descriptions_are_refused() {
     // A fixed range that would cut data off.
     let mut chart = line();
     chart.y_range = Some((0.0, 0.7));
-    assert!(matches!(
-        refused(chart),
-        ExperimentError::InvalidChart { .. }
-    ));
+    assert!(matches!(refused(chart), ReportError::InvalidChart { .. }));
     // An upside-down range.
     let mut chart = line();
     chart.y_range = Some((1.0, 0.0));
-    assert!(matches!(
-        refused(chart),
-        ExperimentError::InvalidChart { .. }
-    ));
+    assert!(matches!(refused(chart), ReportError::InvalidChart { .. }));
     // More series than colours.
     let mut chart = scatter();
     chart.series = (0..9)
         .map(|i| ScatterSeries::new(format!("s{i}"), vec![1.0], vec![1.0]))
         .collect();
-    assert!(matches!(
-        refused(chart),
-        ExperimentError::InvalidChart { .. }
-    ));
+    assert!(matches!(refused(chart), ReportError::InvalidChart { .. }));
     // A negative half-width and a value outside its interval.
     let mut chart = bars();
     chart.series[0].errors = Some(Spread::Symmetric(vec![0.1, -0.1]));
-    assert!(matches!(
-        refused(chart),
-        ExperimentError::InvalidChart { .. }
-    ));
+    assert!(matches!(refused(chart), ReportError::InvalidChart { .. }));
     let mut chart = bars();
     chart.series[1].errors = Some(Spread::Interval {
         lower: vec![0.95, 0.8],
         upper: vec![0.99, 0.9],
     });
-    assert!(matches!(
-        refused(chart),
-        ExperimentError::InvalidChart { .. }
-    ));
+    assert!(matches!(refused(chart), ReportError::InvalidChart { .. }));
     // Bars need zero inside a fixed range.
     let mut chart = bars();
     chart.y_range = Some((0.5, 1.0));
-    assert!(matches!(
-        refused(chart),
-        ExperimentError::InvalidChart { .. }
-    ));
+    assert!(matches!(refused(chart), ReportError::InvalidChart { .. }));
     // An event outside the recording, time running backwards.
     let mut chart = time_series();
     chart.events.push(EventMarker::new(5.0, "late"));
-    assert!(matches!(
-        refused(chart),
-        ExperimentError::InvalidChart { .. }
-    ));
+    assert!(matches!(refused(chart), ReportError::InvalidChart { .. }));
     let mut chart = time_series();
     chart.time.swap(3, 4);
-    assert!(matches!(
-        refused(chart),
-        ExperimentError::InvalidChart { .. }
-    ));
+    assert!(matches!(refused(chart), ReportError::InvalidChart { .. }));
     // Probabilities outside [0, 1], bins out of order.
     let err = ReliabilityCurve::from_predictions("m", &[0.2, 1.4], &[true, false], 5).unwrap_err();
-    assert!(matches!(err, ExperimentError::InvalidChart { .. }));
+    assert!(matches!(err, ReportError::InvalidChart { .. }));
     let mut chart = reliability();
     chart.curves[0].bins.swap(0, 1);
-    assert!(matches!(
-        refused(chart),
-        ExperimentError::InvalidChart { .. }
-    ));
+    assert!(matches!(refused(chart), ReportError::InvalidChart { .. }));
     // Heat-map values outside a fixed colour range; zero columns.
     let mut chart = grid();
     chart.value_range = Some((0.0, 5.0));
-    assert!(matches!(
-        refused(chart),
-        ExperimentError::InvalidChart { .. }
-    ));
+    assert!(matches!(refused(chart), ReportError::InvalidChart { .. }));
     let mut chart = grid();
     chart.columns = Some(0);
-    assert!(matches!(
-        refused(chart),
-        ExperimentError::InvalidChart { .. }
-    ));
+    assert!(matches!(refused(chart), ReportError::InvalidChart { .. }));
 }
 
 #[test]
@@ -493,10 +448,7 @@ fn extreme_magnitudes_are_errors_or_drawings_never_panics() {
         identity_line: false,
         ..scatter()
     };
-    assert!(matches!(
-        refused(chart),
-        ExperimentError::InvalidChart { .. }
-    ));
+    assert!(matches!(refused(chart), ReportError::InvalidChart { .. }));
     // Huge and tiny but representable spans are drawn.
     let dir = Scratch::new("extreme");
     for (k, (lo, hi)) in [(1e300, 2e300), (1e-300, 2e-300), (1e9, 1e9 + 1e-6)]

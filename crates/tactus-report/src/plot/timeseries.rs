@@ -19,7 +19,7 @@ use super::frame::{
 };
 use super::theme::{MUTED, Role, Theme, anchored, series_color};
 use super::{Figure, Sizes};
-use crate::error::ExperimentError;
+use crate::error::ReportError;
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct TimeSeriesChart {
@@ -90,7 +90,7 @@ impl Figure for TimeSeriesChart {
         &self.title
     }
 
-    fn plan(&self) -> Result<Plan, ExperimentError> {
+    fn plan(&self) -> Result<Plan, ReportError> {
         let check = Check::new(&self.title);
         check.non_empty("time", self.time.len())?;
         check.finite("time", &self.time)?;

@@ -14,7 +14,7 @@
 //!
 //! ```no_run
 //! use std::path::Path;
-//! use tactus_experiments::plot::{render, LineChart, LineSeries};
+//! use tactus_report::plot::{render, LineChart, LineSeries};
 //!
 //! let chart = LineChart {
 //!     title: "Learning curve".into(),
@@ -25,7 +25,7 @@
 //! };
 //! let rendered = render(&chart.into(), Path::new("out/learning_curve"))?;
 //! println!("wrote {}", rendered.svg.display());
-//! # Ok::<(), tactus_experiments::ExperimentError>(())
+//! # Ok::<(), tactus_report::ReportError>(())
 //! ```
 mod axis;
 mod bars;
@@ -55,7 +55,7 @@ pub use reliability::{ReliabilityBin, ReliabilityCurve, ReliabilityDiagram};
 pub use scatter::{ScatterPlot, ScatterSeries};
 pub use timeseries::{EventMarker, TimeSeriesChart, TimeSeriesPanel, TimeSeriesTrace};
 
-use crate::error::ExperimentError;
+use crate::error::ReportError;
 use check::Check;
 use frame::DrawResult;
 use theme::Theme;
@@ -74,7 +74,7 @@ pub enum Spread {
 
 impl Spread {
     /// Checks the spread against the `values` it surrounds.
-    fn check(&self, check: &Check<'_>, what: &str, values: &[f64]) -> Result<(), ExperimentError> {
+    fn check(&self, check: &Check<'_>, what: &str, values: &[f64]) -> Result<(), ReportError> {
         match self {
             Spread::Symmetric(half) => {
                 check.values(&format!("{what} spread"), half, values.len())?;
@@ -201,7 +201,7 @@ pub struct Rendered {
 
 /// Renders `chart` to `<stem>.svg` and `<stem>.png` with default options (size from the
 /// content, PNG at twice the SVG's resolution). Missing parent directories are created.
-pub fn render(chart: &Chart, stem: &Path) -> Result<Rendered, ExperimentError> {
+pub fn render(chart: &Chart, stem: &Path) -> Result<Rendered, ReportError> {
     render_with(chart, stem, &RenderOptions::default())
 }
 
@@ -210,7 +210,7 @@ pub fn render_with(
     chart: &Chart,
     stem: &Path,
     options: &RenderOptions,
-) -> Result<Rendered, ExperimentError> {
+) -> Result<Rendered, ReportError> {
     match chart {
         Chart::Line(c) => render_figure(c, stem, options),
         Chart::Reliability(c) => render_figure(c, stem, options),
@@ -232,7 +232,7 @@ trait Figure {
     fn title(&self) -> &str;
 
     /// Validates the description and prepares what drawing needs.
-    fn plan(&self) -> Result<Self::Plan, ExperimentError>;
+    fn plan(&self) -> Result<Self::Plan, ReportError>;
 
     /// Default size in logical pixels, and the smallest size the layout can hold.
     fn sizes(&self, plan: &Self::Plan) -> Sizes;
@@ -254,7 +254,7 @@ fn render_figure<F: Figure>(
     figure: &F,
     stem: &Path,
     options: &RenderOptions,
-) -> Result<Rendered, ExperimentError> {
+) -> Result<Rendered, ReportError> {
     let check = Check::new(figure.title());
     let plan = figure.plan()?;
     let sizes = figure.sizes(&plan);
@@ -280,7 +280,7 @@ fn render_figure<F: Figure>(
     let svg_path = with_suffix(stem, ".svg")?;
     let png_path = with_suffix(stem, ".png")?;
     if let Some(dir) = svg_path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).map_err(|e| ExperimentError::io(dir, e))?;
+        std::fs::create_dir_all(dir).map_err(|e| ReportError::io(dir, e))?;
     }
 
     let mut svg = String::new();
@@ -289,11 +289,11 @@ fn render_figure<F: Figure>(
         figure.draw(&plan, &root, &Theme::new(1.0))?;
         root.present()
     })?;
-    crate::atomic::write(&svg_path, svg.as_bytes())?;
+    tactus_io::atomic::write(&svg_path, svg.as_bytes())?;
 
     // The bitmap encoder picks the format from the extension, so the temporary file ends in
     // `.png` too; it is renamed over the target once complete.
-    let tmp_png = crate::atomic::temp_sibling(&png_path, ".png")?;
+    let tmp_png = tactus_io::atomic::temp_sibling(&png_path, ".png")?;
     let drawn = guarded(&png_path, || {
         let root = BitMapBackend::new(&tmp_png, png_size).into_drawing_area();
         figure.draw(&plan, &root, &Theme::new(f64::from(scale)))?;
@@ -303,7 +303,7 @@ fn render_figure<F: Figure>(
         let _ = std::fs::remove_file(&tmp_png);
         return Err(e);
     }
-    crate::atomic::commit(&tmp_png, &png_path)?;
+    tactus_io::atomic::commit(&tmp_png, &png_path)?;
 
     Ok(Rendered {
         title: figure.title().to_string(),
@@ -315,14 +315,14 @@ fn render_figure<F: Figure>(
 }
 
 /// Runs a drawing pass, turning backend errors, and any panic inside plotters, into
-/// [`ExperimentError::Plot`]. Planning already rules out the inputs plotters is known to
+/// [`ReportError::Plot`]. Planning already rules out the inputs plotters is known to
 /// panic on; catching the unwind is the backstop that keeps "never a panic" true for the ones
 /// nobody has found yet.
 fn guarded<E: std::fmt::Display>(
     path: &Path,
     pass: impl FnOnce() -> Result<(), E>,
-) -> Result<(), ExperimentError> {
-    let fail = |reason: String| ExperimentError::Plot {
+) -> Result<(), ReportError> {
+    let fail = |reason: String| ReportError::Plot {
         path: path.to_path_buf(),
         reason,
     };
@@ -341,9 +341,9 @@ fn guarded<E: std::fmt::Display>(
 }
 
 /// `stem` with `suffix` appended (not substituted: a stem like `fig.6` keeps its dot).
-fn with_suffix(stem: &Path, suffix: &str) -> Result<PathBuf, ExperimentError> {
+fn with_suffix(stem: &Path, suffix: &str) -> Result<PathBuf, ReportError> {
     if stem.file_name().is_none() {
-        return Err(ExperimentError::io(
+        return Err(ReportError::io(
             stem,
             std::io::Error::new(
                 std::io::ErrorKind::InvalidInput,

@@ -19,7 +19,7 @@ use super::frame::{
 };
 use super::theme::{MUTED, Theme, series_color};
 use super::{Figure, Sizes};
-use crate::error::ExperimentError;
+use crate::error::ReportError;
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ReliabilityDiagram {
@@ -71,7 +71,7 @@ impl ReliabilityCurve {
         probabilities: &[f64],
         outcomes: &[bool],
         bins: usize,
-    ) -> Result<Self, ExperimentError> {
+    ) -> Result<Self, ReportError> {
         let name = name.into();
         let check = Check::new(&name);
         check.non_empty("probabilities", probabilities.len())?;
@@ -131,7 +131,7 @@ impl ReliabilityCurve {
             .map(|b| (b.mean_predicted, b.observed))
     }
 
-    fn check(&self, check: &Check<'_>) -> Result<(), ExperimentError> {
+    fn check(&self, check: &Check<'_>) -> Result<(), ReportError> {
         let what = format!("curve {:?} bins", self.name);
         check.non_empty(&what, self.bins.len())?;
         let mut previous_upper = 0.0;
@@ -175,7 +175,7 @@ impl Figure for ReliabilityDiagram {
         &self.title
     }
 
-    fn plan(&self) -> Result<Plan, ExperimentError> {
+    fn plan(&self) -> Result<Plan, ReportError> {
         let check = Check::new(&self.title);
         check.series_count("curves", self.curves.len())?;
         for curve in &self.curves {

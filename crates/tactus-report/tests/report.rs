@@ -2,9 +2,9 @@
 mod common;
 
 use common::{Scratch, check_xml};
-use tactus_experiments::ExperimentError;
-use tactus_experiments::plot::{Chart, ScatterPlot, ScatterSeries, render};
-use tactus_experiments::report::{Cell, REPORT_FILE, Report, Table, Value};
+use tactus_report::ReportError;
+use tactus_report::plot::{Chart, ScatterPlot, ScatterSeries, render};
+use tactus_report::{Cell, REPORT_FILE, Report, Table, Value};
 
 fn success_table() -> Table {
     let mut table =
@@ -28,7 +28,7 @@ fn success_table() -> Table {
     table
 }
 
-fn figure(dir: &std::path::Path, name: &str) -> tactus_experiments::plot::Rendered {
+fn figure(dir: &std::path::Path, name: &str) -> tactus_report::plot::Rendered {
     let chart: Chart = ScatterPlot {
         title: format!("Figure {name}"),
         x_label: "x".into(),
@@ -126,7 +126,7 @@ fn a_plain_table_has_one_header_line_and_handles_wide_headers() {
 fn tables_refuse_bad_rows() {
     let mut table = Table::new("t", ["a", "b"]);
     let err = table.push_row(vec![Cell::text("only one")]).unwrap_err();
-    assert!(matches!(err, ExperimentError::Table { .. }), "{err}");
+    assert!(matches!(err, ReportError::Table { .. }), "{err}");
     let err = table
         .push_row(vec![Cell::text("x"), Cell::real(f64::NAN, 2)])
         .unwrap_err();
@@ -134,14 +134,14 @@ fn tables_refuse_bad_rows() {
     let err = table
         .push_row(vec![Cell::text("x"), Cell::mean_std(1.0, -0.1, 2)])
         .unwrap_err();
-    assert!(matches!(err, ExperimentError::Table { .. }));
+    assert!(matches!(err, ReportError::Table { .. }));
     let err = table
         .push_row(vec![
             Cell::text("x"),
             Cell::compared(Value::Int(1), Some(Value::percent(f64::INFINITY, 1))),
         ])
         .unwrap_err();
-    assert!(matches!(err, ExperimentError::Table { .. }));
+    assert!(matches!(err, ReportError::Table { .. }));
     assert!(table.rows().is_empty(), "refused rows are not kept");
 }
 
@@ -236,7 +236,7 @@ fn report_refuses_missing_figures_and_writes_atomically() {
     let mut report = Report::new("missing");
     report.section("s").figure(&image, "");
     let err = report.write(&dir.path("out")).unwrap_err();
-    assert!(matches!(err, ExperimentError::Report { .. }), "{err}");
+    assert!(matches!(err, ReportError::Report { .. }), "{err}");
     assert!(!dir.path("out").join(REPORT_FILE).exists());
 
     let mut ok = Report::new("ok");

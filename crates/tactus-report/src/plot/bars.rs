@@ -11,7 +11,7 @@ use super::check::Check;
 use super::frame::{DrawResult, LegendEntry, PanelText, Swatch, frame, left_label_width, xy_panel};
 use super::theme::{TEXT, Theme, series_color};
 use super::{Figure, Sizes, Spread};
-use crate::error::ExperimentError;
+use crate::error::ReportError;
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct BarChart {
@@ -68,7 +68,7 @@ impl Figure for BarChart {
         &self.title
     }
 
-    fn plan(&self) -> Result<Plan, ExperimentError> {
+    fn plan(&self) -> Result<Plan, ReportError> {
         let check = Check::new(&self.title);
         check.non_empty("groups", self.groups.len())?;
         check.series_count("series", self.series.len())?;

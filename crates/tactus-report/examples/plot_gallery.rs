@@ -1,20 +1,20 @@
 //! Renders one chart of each kind, and a report linking them, into a directory:
 //!
 //! ```text
-//! cargo run -p tactus-experiments --example plot_gallery -- /tmp/gallery
+//! cargo run -p tactus-report --example plot_gallery -- /tmp/gallery
 //! ```
 //!
 //! The data are illustrative shapes computed in closed form (no experiment is run), chosen to
 //! look like what the experiments produce, so that the styles can be judged.
 use std::path::{Path, PathBuf};
 
-use tactus_experiments::ExperimentError;
-use tactus_experiments::plot::{
+use tactus_report::ReportError;
+use tactus_report::plot::{
     BarChart, BarSeries, Chart, EventMarker, Heatmap, HeatmapGrid, HeatmapPanel, LineChart,
     LineSeries, ReliabilityCurve, ReliabilityDiagram, Rendered, ScatterPlot, ScatterSeries, Spread,
     TimeSeriesChart, TimeSeriesPanel, TimeSeriesTrace, render,
 };
-use tactus_experiments::report::{Cell, Report, Table, Value};
+use tactus_report::{Cell, Report, Table, Value};
 
 fn main() {
     let dir = match std::env::args_os().nth(1) {
@@ -33,7 +33,7 @@ fn main() {
     }
 }
 
-fn gallery(dir: &Path) -> Result<PathBuf, ExperimentError> {
+fn gallery(dir: &Path) -> Result<PathBuf, ReportError> {
     let plots = dir.join("plots");
     let draw = |name: &str, chart: Chart| render(&chart, &plots.join(name));
 
@@ -70,7 +70,7 @@ fn gallery(dir: &Path) -> Result<PathBuf, ExperimentError> {
         .section("About")
         .paragraph("One chart of each kind Tactus draws, on illustrative data.")
         .code(format!(
-            "cargo run -p tactus-experiments --example plot_gallery -- {}",
+            "cargo run -p tactus-report --example plot_gallery -- {}",
             dir.display()
         ));
     let figures: [(&str, &Rendered, &str); 7] = [
@@ -142,7 +142,7 @@ fn learning_curves() -> LineChart {
     }
 }
 
-fn reliability() -> Result<ReliabilityDiagram, ExperimentError> {
+fn reliability() -> Result<ReliabilityDiagram, ReportError> {
     // Deterministic pseudo-random probabilities and outcomes (a Weyl sequence), one model
     // over-confident, one calibrated.
     let n = 2000;

@@ -13,7 +13,7 @@ use super::frame::{
 };
 use super::theme::{MUTED, Theme, series_color};
 use super::{Figure, Sizes};
-use crate::error::ExperimentError;
+use crate::error::ReportError;
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ScatterPlot {
@@ -55,7 +55,7 @@ impl Figure for ScatterPlot {
         &self.title
     }
 
-    fn plan(&self) -> Result<Plan, ExperimentError> {
+    fn plan(&self) -> Result<Plan, ReportError> {
         let check = Check::new(&self.title);
         check.series_count("series", self.series.len())?;
         let mut xs = Vec::new();

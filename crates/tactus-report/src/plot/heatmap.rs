@@ -17,7 +17,7 @@ use super::check::Check;
 use super::frame::{DrawResult, frame};
 use super::theme::{AXIS, Role, Theme, anchored, vertical};
 use super::{Figure, Sizes};
-use crate::error::ExperimentError;
+use crate::error::ReportError;
 
 /// One tactile array as a figure of its own.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -119,7 +119,7 @@ const PANEL_PAD: f64 = 18.0;
 const PANEL_TITLE: f64 = 26.0;
 
 impl Layout<'_> {
-    fn plan(&self) -> Result<Plan, ExperimentError> {
+    fn plan(&self) -> Result<Plan, ReportError> {
         let check = Check::new(self.title);
         check.non_empty("panels", self.panels.len())?;
         let mut all = Vec::new();
@@ -345,7 +345,7 @@ macro_rules! heatmap_figure {
                 &self.title
             }
 
-            fn plan(&self) -> Result<Plan, ExperimentError> {
+            fn plan(&self) -> Result<Plan, ReportError> {
                 self.layout().plan()
             }
 

@@ -4,7 +4,7 @@ use std::fmt::{self, Write as _};
 use serde::Serialize;
 
 use super::escape;
-use crate::error::ExperimentError;
+use crate::error::ReportError;
 
 /// A number as a table shows it.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -232,8 +232,8 @@ impl Table {
         self
     }
 
-    pub fn push_row(&mut self, cells: Vec<Cell>) -> Result<(), ExperimentError> {
-        let fail = |reason: String| ExperimentError::Table {
+    pub fn push_row(&mut self, cells: Vec<Cell>) -> Result<(), ReportError> {
+        let fail = |reason: String| ReportError::Table {
             table: self.title.clone(),
             reason,
         };

@@ -6,7 +6,7 @@
 //! shown as its SVG, with the PNG as a fallback for viewers without SVG support.
 //!
 //! ```no_run
-//! use tactus_experiments::report::{Cell, Report, Table, Value};
+//! use tactus_report::{Cell, Report, Table, Value};
 //!
 //! let mut table = Table::new("Grasp success", ["object", "method", "success"]);
 //! table.push_row(vec![
@@ -18,18 +18,16 @@
 //! let mut report = Report::new("Paper 001 reproduction");
 //! report.section("Stability").paragraph("Success per object.").table(table);
 //! report.write(std::path::Path::new("out"))?;
-//! # Ok::<(), tactus_experiments::ExperimentError>(())
+//! # Ok::<(), tactus_report::ReportError>(())
 //! ```
-mod table;
-
 use std::fmt::Write as _;
 use std::path::{Component, Path, PathBuf};
 
 use serde::Serialize;
 
-use crate::error::ExperimentError;
+use crate::error::ReportError;
 use crate::plot::Rendered;
-pub use table::{Cell, Table, Value};
+use crate::table::Table;
 
 /// One block of a section, in order of appearance.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -68,6 +66,19 @@ impl Section {
             caption: caption.into(),
         });
         self
+    }
+
+    /// The section's heading.
+    pub fn heading(&self) -> &str {
+        &self.heading
+    }
+
+    /// The section's tables, in order (what the terminal shows of it).
+    pub fn tables(&self) -> impl Iterator<Item = &Table> {
+        self.blocks.iter().filter_map(|b| match b {
+            Block::Table(t) => Some(t),
+            _ => None,
+        })
     }
 
     /// Preformatted text: a command to reproduce the run, a configuration.
@@ -161,9 +172,14 @@ impl Report {
         &mut self.sections[last]
     }
 
+    /// The sections, in order.
+    pub fn sections(&self) -> &[Section] {
+        &self.sections
+    }
+
     /// The report's HTML, with figure links relative to `dir` (where it will be written).
-    pub fn to_html(&self, dir: &Path) -> Result<String, ExperimentError> {
-        let base = absolute(dir).map_err(|e| ExperimentError::io(dir, e))?;
+    pub fn to_html(&self, dir: &Path) -> Result<String, ReportError> {
+        let base = absolute(dir).map_err(|e| ReportError::io(dir, e))?;
         let mut out = String::new();
         out.push_str("<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n");
         out.push_str("<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n");
@@ -202,12 +218,7 @@ impl Report {
         Ok(out)
     }
 
-    fn write_block(
-        &self,
-        out: &mut String,
-        block: &Block,
-        base: &Path,
-    ) -> Result<(), ExperimentError> {
+    fn write_block(&self, out: &mut String, block: &Block, base: &Path) -> Result<(), ReportError> {
         match block {
             Block::Paragraph(text) => {
                 for para in text.split("\n\n").map(str::trim).filter(|p| !p.is_empty()) {
@@ -247,12 +258,12 @@ impl Report {
     }
 
     /// A URL for `target` relative to the report directory `base`, percent-encoded.
-    fn link(&self, base: &Path, target: &Path) -> Result<String, ExperimentError> {
-        let fail = |reason: String| ExperimentError::Report {
+    fn link(&self, base: &Path, target: &Path) -> Result<String, ReportError> {
+        let fail = |reason: String| ReportError::Report {
             title: self.title.clone(),
             reason,
         };
-        let target_abs = absolute(target).map_err(|e| ExperimentError::io(target, e))?;
+        let target_abs = absolute(target).map_err(|e| ReportError::io(target, e))?;
         let relative = relative_path(base, &target_abs).ok_or_else(|| {
             fail(format!(
                 "{} cannot be linked from {} by a relative path",
@@ -275,12 +286,12 @@ impl Report {
 
     /// Writes `<dir>/report.html` atomically (creating `dir` if needed) after checking that
     /// every figure it links exists; returns the report's path.
-    pub fn write(&self, dir: &Path) -> Result<PathBuf, ExperimentError> {
+    pub fn write(&self, dir: &Path) -> Result<PathBuf, ReportError> {
         for block in self.sections.iter().flat_map(|s| &s.blocks) {
             if let Block::Figure { image, .. } = block {
                 for file in [&image.svg, &image.png] {
                     if !file.is_file() {
-                        return Err(ExperimentError::Report {
+                        return Err(ReportError::Report {
                             title: self.title.clone(),
                             reason: format!("figure file {} does not exist", file.display()),
                         });
@@ -289,22 +300,22 @@ impl Report {
             }
         }
         let html = self.to_html(dir)?;
-        std::fs::create_dir_all(dir).map_err(|e| ExperimentError::io(dir, e))?;
+        std::fs::create_dir_all(dir).map_err(|e| ReportError::io(dir, e))?;
         for section in &self.sections {
             let file = SectionFile {
                 report: &self.title,
                 run: self.run.as_ref(),
                 section,
             };
-            let json = serde_json::to_vec_pretty(&file).map_err(|e| ExperimentError::Report {
+            let json = serde_json::to_vec_pretty(&file).map_err(|e| ReportError::Report {
                 title: self.title.clone(),
                 reason: format!("section {:?} as JSON: {e}", section.heading),
             })?;
             let path = dir.join(Self::results_file(&section.heading));
-            crate::atomic::write(&path, &json)?;
+            tactus_io::atomic::write(&path, &json)?;
         }
         let path = dir.join(REPORT_FILE);
-        crate::atomic::write(&path, html.as_bytes())?;
+        tactus_io::atomic::write(&path, html.as_bytes())?;
         Ok(path)
     }
 }
@@ -410,6 +421,7 @@ footer { margin-top: 3em; color: #888; font-size: 0.85em; }
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::table::{Cell, Value};
 
     #[test]
     fn relative_paths_climb_and_descend() {

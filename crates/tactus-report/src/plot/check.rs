@@ -1,29 +1,29 @@
 //! Validation of chart descriptions, so that bad data is a typed error before anything is drawn.
 use super::axis::{Axis, Fit};
 use super::theme::PALETTE;
-use crate::error::ExperimentError;
+use crate::error::ReportError;
 
 /// Checks on the data of one chart, naming the chart in every error.
 pub(crate) struct Check<'a> {
     chart: &'a str,
 }
 
-type Result<T> = std::result::Result<T, ExperimentError>;
+type Result<T> = std::result::Result<T, ReportError>;
 
 impl<'a> Check<'a> {
     pub(crate) fn new(chart: &'a str) -> Self {
         Check { chart }
     }
 
-    pub(crate) fn invalid(&self, reason: impl Into<String>) -> ExperimentError {
-        ExperimentError::InvalidChart {
+    pub(crate) fn invalid(&self, reason: impl Into<String>) -> ReportError {
+        ReportError::InvalidChart {
             chart: self.chart.to_string(),
             reason: reason.into(),
         }
     }
 
-    pub(crate) fn empty(&self, what: impl Into<String>) -> ExperimentError {
-        ExperimentError::EmptyData {
+    pub(crate) fn empty(&self, what: impl Into<String>) -> ReportError {
+        ReportError::EmptyData {
             chart: self.chart.to_string(),
             what: what.into(),
         }
@@ -38,7 +38,7 @@ impl<'a> Check<'a> {
 
     pub(crate) fn finite(&self, what: &str, values: &[f64]) -> Result<()> {
         match values.iter().position(|v| !v.is_finite()) {
-            Some(index) => Err(ExperimentError::NonFinite {
+            Some(index) => Err(ReportError::NonFinite {
                 chart: self.chart.to_string(),
                 what: what.to_string(),
                 index,
@@ -49,7 +49,7 @@ impl<'a> Check<'a> {
 
     pub(crate) fn same_len(&self, what: &str, expected: usize, found: usize) -> Result<()> {
         if expected != found {
-            return Err(ExperimentError::LengthMismatch {
+            return Err(ReportError::LengthMismatch {
                 chart: self.chart.to_string(),
                 what: what.to_string(),
                 expected,

@@ -1,0 +1,54 @@
+//! The simulated world's datasets for reading: trials and verdicts per object and
+//! configuration, and the demo's section that shows them.
+use tactus_experiments::world::WorldResults;
+use tactus_io::summary::Summary;
+
+use crate::error::ReportError;
+use crate::html::Report;
+use crate::table::{Cell, Table};
+
+/// The table of a dataset's mix: trials and verdicts per object and configuration.
+pub fn mix_table(title: &str, s: &Summary) -> Result<Table, ReportError> {
+    let mut t = Table::new(title, tactus_io::summary::COLUMNS);
+    for ((object, config), c) in &s.groups {
+        t.push_row(vec![
+            Cell::text(object),
+            Cell::text(config.as_str()),
+            Cell::int(c.trials as i64),
+            Cell::int(c.verdicts[0] as i64),
+            Cell::int(c.verdicts[1] as i64),
+            Cell::int(c.verdicts[2] as i64),
+            Cell::int(c.verdicts[3] as i64),
+            Cell::percent(c.stable_share(), 0),
+            Cell::int(c.spikes as i64),
+        ])?;
+    }
+    t.push_row(vec![
+        Cell::text("all"),
+        Cell::text("all"),
+        Cell::int(s.total.trials as i64),
+        Cell::int(s.total.verdicts[0] as i64),
+        Cell::int(s.total.verdicts[1] as i64),
+        Cell::int(s.total.verdicts[2] as i64),
+        Cell::int(s.total.verdicts[3] as i64),
+        Cell::percent(s.total.stable_share(), 0),
+        Cell::int(s.total.spikes as i64),
+    ])?;
+    Ok(t)
+}
+
+/// The world's section of the demo report.
+pub fn section(report: &mut Report, r: &WorldResults) -> Result<(), ReportError> {
+    let s = report.section("The simulated world (papers 001 and 002)");
+    s.paragraph(
+        "A Schunk SDH-2-like hand with six DSA tactile pads grasps catalog objects on a table: \
+         preshape open, guarded approach, constant closing torque until the fingers stop, record, \
+         lift 5 cm, hold. A grasp is stable unless the object slips more than 1 cm, rotates more \
+         than 10 degrees in the hand, or falls.",
+    );
+    for d in &r.datasets {
+        s.table(mix_table(&d.title, &d.summary)?);
+        s.paragraph(d.collection.to_string());
+    }
+    Ok(())
+}

@@ -1,0 +1,221 @@
+//! The demo's sections end to end: each part's experiment runs (on synthetic datasets for paper
+//! 001, in the simulation for paper 003), its section is written, and what the report, its JSON
+//! and its CSV files say is checked against the results they come from.
+use tactus_experiments::demo::{Budget, DemoContext};
+use tactus_experiments::progress::Silent;
+use tactus_experiments::stability::testdata;
+use tactus_experiments::world::{
+    FILE_001, FILE_001_EDGE, FILE_002, PAPER_002_NOVEL, PAPER_002_TRAINING,
+};
+use tactus_grasp::stability::Variant;
+use tactus_report::{Report, Run};
+use tactus_sim::Catalog;
+
+fn context<'a>(dir: &std::path::Path, catalog: &'a Catalog) -> DemoContext<'a> {
+    DemoContext {
+        out: dir.to_path_buf(),
+        seed: 1,
+        catalog,
+        progress: &Silent,
+        budget: Budget::Reduced,
+        note: &|_| (),
+    }
+}
+
+fn json(path: &std::path::Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+/// Every table cell of a section's JSON file, by table title: rows of cells as JSON values.
+fn tables(v: &serde_json::Value) -> Vec<(String, Vec<Vec<serde_json::Value>>)> {
+    v["blocks"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter_map(|b| b.get("table"))
+        .map(|t| {
+            let rows = t["rows"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|r| r.as_array().unwrap().clone())
+                .collect();
+            (t["title"].as_str().unwrap().to_string(), rows)
+        })
+        .collect()
+}
+
+#[test]
+fn the_stability_section_shows_the_studies_numbers() {
+    let dir = tempfile::tempdir().unwrap();
+    let catalog = Catalog::default_catalog().unwrap();
+    testdata::write_parquet(
+        &dir.path().join(FILE_001),
+        &testdata::records(&["detergent_bottle", "coffee_pot"], 40),
+    );
+    testdata::write_parquet(
+        &dir.path().join(FILE_001_EDGE),
+        &testdata::records(&["box"], 30),
+    );
+    let list: Vec<&str> = PAPER_002_TRAINING
+        .iter()
+        .chain(&PAPER_002_NOVEL)
+        .map(|(o, _)| *o)
+        .collect();
+    testdata::write_parquet(&dir.path().join(FILE_002), &testdata::records(&list, 15));
+    let ctx = context(dir.path(), &catalog);
+    let r = tactus_experiments::stability::demo(&ctx).unwrap();
+    assert_eq!((r.studies.len(), r.curves.len()), (2, 2));
+    let mut report = Report::new("test").with_run(Run::this_process(1));
+    tactus_report::stability::section(&mut report, &r, dir.path()).unwrap();
+    // Table I, the edge, two curve tables, calibration, selection, cross-object.
+    assert_eq!(report.sections()[0].tables().count(), 7);
+    report.write(dir.path()).unwrap();
+    for f in [
+        "stability_fig6_detergent_bottle.png",
+        "stability_fig6_coffee_pot.svg",
+        "stability_reliability_box.png",
+    ] {
+        assert!(dir.path().join(f).is_file(), "{f}");
+    }
+    let v = json(
+        &dir.path()
+            .join(Report::results_file(report.sections()[0].heading())),
+    );
+    let t = tables(&v);
+    let (title, rows) = &t[0];
+    assert!(title.starts_with("Table I"), "{title}");
+    // A row per object and variant, KLR's rate as the study computed it, the paper's beside.
+    assert_eq!(rows.len(), 6);
+    for (row, (study, variant)) in rows.iter().zip(
+        r.studies
+            .iter()
+            .flat_map(|s| s.variants.iter().map(move |v| (s, v))),
+    ) {
+        assert_eq!(row[0]["text"], study.object.as_str());
+        let ours = &row[3]["compared"]["ours"]["percent"]["fraction"];
+        assert_eq!(ours.as_f64().unwrap(), variant.accuracy(), "{row:?}");
+        let paper = &row[3]["compared"]["paper"]["percent"]["fraction"];
+        let expected = tactus_experiments::stability::paper_rate(&study.object, variant.variant);
+        assert_eq!(paper.as_f64(), expected, "{row:?}");
+    }
+    // The cross-object table: KLR with the object block first, its novel accuracy as found.
+    let (title, rows) = t.last().unwrap();
+    assert!(title.contains("novel"), "{title}");
+    let klr = &r.cross_object.scores[0];
+    assert_eq!(
+        rows[0][2]["value"]["percent"]["fraction"].as_f64().unwrap(),
+        klr.novel.accuracy
+    );
+    assert!(r.studies[0].variant(Variant::TactilePose).is_some());
+}
+
+#[test]
+fn the_control_section_shows_and_writes_the_trials_numbers() {
+    let catalog = Catalog::default_catalog().unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let ctx = context(dir.path(), &catalog);
+    let r = tactus_experiments::control::demo(&ctx).unwrap();
+    let trials = tactus_experiments::control::trials_for(Budget::Reduced);
+    assert_eq!(r.results.len(), 2 * 4 * trials);
+    let mut report = Report::new("control demo");
+    tactus_report::control::section(&mut report, &r, dir.path()).unwrap();
+    let html = std::fs::read_to_string(report.write(dir.path()).unwrap()).unwrap();
+    assert!(html.contains("Paper 003"));
+    for f in [
+        "control_a.mcap",
+        "control_b.mcap",
+        "control_a_lowpass.svg",
+        "control_b_highpass.png",
+    ] {
+        assert!(dir.path().join(f).is_file(), "{f}");
+    }
+    // The per-trial CSV: one line a trial, and its success column adds up to each summary.
+    let text = std::fs::read_to_string(dir.path().join("pick_place_trials.csv")).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let (object, controller, success) = (col("object"), col("controller"), col("success"));
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), r.results.len());
+    for s in &r.summaries {
+        let placed = rows
+            .iter()
+            .filter(|f| f[object] == s.object && f[controller] == s.controller)
+            .filter(|f| f[success] == "true")
+            .count();
+        assert_eq!(placed, s.success, "{} {}", s.object, s.controller);
+    }
+    // The summary CSV holds the summaries' counts.
+    let text = std::fs::read_to_string(dir.path().join("pick_place_summary.csv")).unwrap();
+    assert_eq!(text.lines().count(), 1 + r.summaries.len());
+    let can_improved = r
+        .summaries
+        .iter()
+        .find(|s| s.object == "pringles_can" && s.controller == "improved")
+        .unwrap();
+    let line = text
+        .lines()
+        .find(|l| l.starts_with("pringles_can,improved,"))
+        .unwrap();
+    assert!(
+        line.ends_with(&format!(",{}", can_improved.success)),
+        "{line}"
+    );
+    // The improved controller places the can, which the faithful one drops.
+    let can_faithful = r
+        .summaries
+        .iter()
+        .find(|s| s.object == "pringles_can" && s.controller == "faithful")
+        .unwrap();
+    assert!(
+        can_improved.success > can_faithful.success,
+        "{can_improved:?} {can_faithful:?}"
+    );
+    // The section's JSON: the table's success share of each class is the summary's.
+    let v = json(
+        &dir.path()
+            .join(Report::results_file(report.sections()[0].heading())),
+    );
+    let t = tables(&v);
+    let (_, rows) = &t[0];
+    assert_eq!(rows.len(), r.summaries.len());
+    for (row, s) in rows.iter().zip(&r.summaries) {
+        let share = row.last().unwrap()["value"]["percent"]["fraction"]
+            .as_f64()
+            .unwrap();
+        let expected = s.success as f64 / (s.trials - s.failures) as f64;
+        assert!((share - expected).abs() < 1e-12, "{row:?} {s:?}");
+    }
+}
+
+#[test]
+fn the_world_section_tables_each_dataset() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("g.parquet");
+    let records = testdata::records(&["box", "mug"], 12);
+    testdata::write_parquet(&file, &records);
+    let data = tactus_io::dataset::read(&file).unwrap();
+    let summary = tactus_io::summary::summarize(&data);
+    let results = tactus_experiments::world::WorldResults {
+        datasets: vec![tactus_experiments::world::DatasetMix {
+            title: "mix".into(),
+            file: "g.parquet".into(),
+            summary: summary.clone(),
+            collection: tactus_experiments::collection::CollectionReport {
+                out: file.clone(),
+                run: 0,
+                total: 24,
+                skipped: vec![],
+            },
+        }],
+    };
+    let mut report = Report::new("world");
+    tactus_report::world::section(&mut report, &results).unwrap();
+    let t: Vec<_> = report.sections()[0].tables().collect();
+    assert_eq!(t.len(), 1);
+    // A row per (object, configuration) and one for all.
+    assert_eq!(t[0].rows().len(), summary.groups.len() + 1);
+    let shown = t[0].to_terminal();
+    assert!(shown.contains("24"), "{shown}");
+}
