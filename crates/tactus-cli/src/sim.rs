@@ -227,7 +227,7 @@ fn trial(
     let hand = HandModel::resolve(hand)?;
     let scene = Scene::new(hand.clone(), Some(spec.clone()), config.world())?;
     if let Some(path) = mjcf {
-        std::fs::write(path, scene.xml())
+        tactus_io::atomic::write(path, scene.xml().as_bytes())
             .with_context(|| format!("cannot write the scene to {}", path.display()))?;
         eprintln!("wrote the scene to {}", path.display());
     }
