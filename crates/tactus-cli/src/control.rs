@@ -10,10 +10,10 @@ use tactus_experiments::control::{self, CLASSES, ControllerKind, PickPlaceConfig
 use tactus_grasp::controller::ControllerConfig;
 use tactus_grasp::recording::Recording;
 use tactus_grasp::replay::{ReplayRequest, replay as replay_recording};
-use tactus_report::Table;
 use tactus_report::control::{
     replay_figures, stages_table, summary_table, summary_title, write_csvs,
 };
+use tactus_report::{Report, Run, Table};
 use tactus_sim::Catalog;
 
 use crate::config;
@@ -85,7 +85,8 @@ pub enum Command {
         /// the improved controller's, to measure a variant of your own against the faithful one.
         #[arg(long)]
         improved_config: Option<PathBuf>,
-        /// Directory for pick_place_summary.csv and pick_place_trials.csv.
+        /// Directory for pick_place_summary.csv, pick_place_trials.csv and the tables as JSON
+        /// (pick-and-place.json: the run, every table cell as a typed number).
         #[arg(long, default_value = "out/control")]
         out: PathBuf,
     },
@@ -271,17 +272,24 @@ fn table(
     .run(&Bars::default())?;
     let rows = control::summaries(&results);
     let [summary, per_trial] = write_csvs(out, &rows, &results)?;
-    print_table(&summary_table(
+    let mut report = Report::new("tactus control table").with_run(Run::this_process(seed));
+    let section = report.section("Pick and place");
+    section.table(summary_table(
         &summary_title(&cfg.hand, cfg.sensor_rate_hz, trials, seed),
         &rows,
     )?);
-    print_table(&stages_table("Where the trials went wrong", &results)?);
+    section.table(stages_table("Where the trials went wrong", &results)?);
+    for t in report.sections()[0].tables() {
+        print_table(t);
+    }
+    let json = report.write_json(out)?;
     println!(
-        "{} trials in {:.0} s; wrote {} and {}",
+        "{} trials in {:.0} s; wrote {}, {} and {}",
         results.len(),
         started.elapsed().as_secs_f64(),
         summary.display(),
-        per_trial.display()
+        per_trial.display(),
+        json[0].display()
     );
     Ok(())
 }

@@ -45,6 +45,14 @@ fn a_users_controller_file_replaces_the_improved_one() {
     assert!(rows[0].starts_with("paper_cup,faithful,"));
     assert!(rows[1].starts_with("paper_cup,improved,"));
     assert_eq!(tail(rows[0]), tail(rows[1]), "{csv}");
+    // The tables as JSON: the run and the two rows, both controllers alike.
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("pick-and-place.json")).unwrap())
+            .unwrap();
+    assert_eq!(json["run"]["seed"], 1);
+    let table = &json["blocks"][0]["table"];
+    assert_eq!(table["rows"].as_array().unwrap().len(), 2, "{table}");
+    assert_eq!(table["rows"][0][3], table["rows"][1][3], "{table}");
 
     let bad = dir.path().join("bad.toml");
     std::fs::write(&bad, "[table_2_1]\nk_f = -1.0\n").unwrap();

@@ -300,7 +300,20 @@ impl Report {
             }
         }
         let html = self.to_html(dir)?;
+        self.write_json(dir)?;
+        let path = dir.join(REPORT_FILE);
+        tactus_io::atomic::write(&path, html.as_bytes())?;
+        Ok(path)
+    }
+}
+
+impl Report {
+    /// Writes each section's results file, `<dir>/<section>.json` (see
+    /// [`Report::results_file`]), creating `dir` if needed; returns their paths. [`Report::write`]
+    /// does this beside the HTML; a command that prints its tables writes only these.
+    pub fn write_json(&self, dir: &Path) -> Result<Vec<PathBuf>, ReportError> {
         std::fs::create_dir_all(dir).map_err(|e| ReportError::io(dir, e))?;
+        let mut written = Vec::new();
         for section in &self.sections {
             let file = SectionFile {
                 report: &self.title,
@@ -313,10 +326,9 @@ impl Report {
             })?;
             let path = dir.join(Self::results_file(&section.heading));
             tactus_io::atomic::write(&path, &json)?;
+            written.push(path);
         }
-        let path = dir.join(REPORT_FILE);
-        tactus_io::atomic::write(&path, html.as_bytes())?;
-        Ok(path)
+        Ok(written)
     }
 }
 
