@@ -12,7 +12,7 @@ use crate::error::ExperimentError;
 use crate::progress::Progress;
 
 /// What a collection did.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct CollectionReport {
     pub out: PathBuf,
     /// Trials run now (the others were found in the file).

@@ -1,5 +1,6 @@
 //! The simulated world of papers 001 and 002: the datasets every grasp experiment learns from,
 //! and what they hold (the stable/unstable mix per object and configuration).
+use serde::Serialize;
 use tactus_io::dataset::Dataset;
 use tactus_io::summary::{Summary, summarize};
 use tactus_sim::collect::Protocol;
@@ -40,7 +41,7 @@ pub fn counts(list: &[(&str, usize)]) -> Vec<(String, usize)> {
 }
 
 /// One of the world's datasets: what it is, what it holds and how it was made.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct DatasetMix {
     /// What the dataset is for (the paper's section).
     pub title: String,
@@ -53,7 +54,7 @@ pub struct DatasetMix {
 }
 
 /// The world section's results: its datasets, in the order they were collected.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct WorldResults {
     pub datasets: Vec<DatasetMix>,
 }

@@ -3,6 +3,7 @@
 use std::collections::BTreeMap;
 use std::fmt;
 
+use serde::Serialize;
 use tactus_core::{Configuration, Verdict};
 
 use crate::dataset::Dataset;
@@ -21,7 +22,7 @@ pub const COLUMNS: [&str; 9] = [
 ];
 
 /// Counts of one group of trials.
-#[derive(Debug, Clone, Default, PartialEq)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
 pub struct Counts {
     pub trials: usize,
     /// Trials per verdict, in [`Verdict::ALL`] order.
@@ -54,7 +55,7 @@ impl Counts {
 }
 
 /// Per-pad pressure over the dataset.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct PadRange {
     pub name: String,
     /// Smallest and largest total force on the pad in a trial (N).
@@ -66,15 +67,38 @@ pub struct PadRange {
 }
 
 /// The summary of a dataset.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Summary {
     pub hand: String,
     pub total: Counts,
-    /// Per object, per configuration.
+    /// Per object, per configuration (as JSON: a list of `{object, configuration, counts}`).
+    #[serde(serialize_with = "groups_as_list")]
     pub groups: BTreeMap<(String, Configuration), Counts>,
     /// Per object.
     pub objects: BTreeMap<String, Counts>,
     pub pads: Vec<PadRange>,
+}
+
+/// JSON maps need string keys: the groups are written as a list.
+fn groups_as_list<S: serde::Serializer>(
+    groups: &BTreeMap<(String, Configuration), Counts>,
+    s: S,
+) -> Result<S::Ok, S::Error> {
+    #[derive(Serialize)]
+    struct Group<'a> {
+        object: &'a str,
+        configuration: Configuration,
+        counts: &'a Counts,
+    }
+    s.collect_seq(
+        groups
+            .iter()
+            .map(|((object, configuration), counts)| Group {
+                object,
+                configuration: *configuration,
+                counts,
+            }),
+    )
 }
 
 /// Summarises `data`.

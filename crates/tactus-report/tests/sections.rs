@@ -108,6 +108,13 @@ fn the_stability_section_shows_the_studies_numbers() {
         klr.novel.accuracy
     );
     assert!(r.studies[0].variant(Variant::TactilePose).is_some());
+    // The results themselves serialise, numbers as numbers.
+    let v = serde_json::to_value(&r).unwrap();
+    assert_eq!(
+        v["cross_object"]["scores"][0]["novel"]["accuracy"].as_f64(),
+        Some(klr.novel.accuracy)
+    );
+    assert_eq!(v["studies"][1]["object"], "coffee_pot");
 }
 
 #[test]
@@ -172,6 +179,13 @@ fn the_control_section_shows_and_writes_the_trials_numbers() {
         can_improved.success > can_faithful.success,
         "{can_improved:?} {can_faithful:?}"
     );
+    // The results themselves serialise.
+    let v = serde_json::to_value(&r).unwrap();
+    assert_eq!(
+        v["summaries"][3]["success"].as_u64(),
+        Some(r.summaries[3].success as u64)
+    );
+    assert_eq!(v["results"].as_array().unwrap().len(), r.results.len());
     // The section's JSON: the table's success share of each class is the summary's.
     let v = json(
         &dir.path()
@@ -218,4 +232,8 @@ fn the_world_section_tables_each_dataset() {
     assert_eq!(t[0].rows().len(), summary.groups.len() + 1);
     let shown = t[0].to_terminal();
     assert!(shown.contains("24"), "{shown}");
+    let v = serde_json::to_value(&results).unwrap();
+    let groups = v["datasets"][0]["summary"]["groups"].as_array().unwrap();
+    assert_eq!(groups.len(), summary.groups.len());
+    assert_eq!(v["datasets"][0]["summary"]["total"]["trials"], 24);
 }

@@ -18,6 +18,7 @@ pub mod trial;
 use std::sync::Arc;
 
 use rayon::prelude::*;
+use serde::Serialize;
 use tactus_grasp::controller::ControllerConfig;
 use tactus_sim::mjcf::WorldOptions;
 use tactus_sim::{Catalog, HandModel, Scene};
@@ -205,7 +206,7 @@ pub fn trials_for(budget: Budget) -> usize {
 }
 
 /// What the pick-and-place part of the demo found.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ControlResults {
     /// The scenario's configuration (hand, sensor rate, script).
     pub cfg: PickPlaceConfig,

@@ -14,6 +14,7 @@ use std::cell::Cell;
 use std::path::{Path, PathBuf};
 
 use nalgebra::Vector3;
+use serde::Serialize;
 use tactus_core::Hand;
 use tactus_grasp::controller::{Controller, EventKind, Phase};
 use tactus_grasp::recording::{McapRecorder, Recording, RecordingSummary};
@@ -29,7 +30,7 @@ use crate::demo::DemoContext;
 use crate::error::ExperimentError;
 
 /// Which of the thesis's recordings.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 pub enum Experiment {
     A,
     B,
@@ -299,7 +300,7 @@ impl CycleObserver for Watching<'_> {
 }
 
 /// A recording of the demo and its replay through the filters the thesis applied.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct DemoRecording {
     pub experiment: Experiment,
     /// The MCAP file.

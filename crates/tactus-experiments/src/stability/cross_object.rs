@@ -15,6 +15,8 @@
 //! block, and the baselines (selected in the same folds), are scored on the same novel grasps.
 use std::collections::BTreeMap;
 
+use serde::Serialize;
+
 use tactus_core::GraspRecord;
 use tactus_grasp::GraspError;
 use tactus_grasp::features::ObjectFeatures;
@@ -69,7 +71,7 @@ pub fn object_folds(records: &[GraspRecord]) -> Vec<Fold> {
 }
 
 /// One model's score on the novel objects.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct NovelScore {
     pub model: String,
     /// Its setting, chosen by leave-one-object-out CV on the training objects.
@@ -83,7 +85,7 @@ pub struct NovelScore {
 }
 
 /// The cross-object experiment's result.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct CrossObjectStudy {
     pub variant: Variant,
     pub training: Vec<String>,

@@ -1,5 +1,6 @@
 //! Paper 001's experiments of `tactus demo`: Table I, the box edge, the baselines, Fig. 6,
 //! calibration and the cross-object model, on the datasets the world section collected.
+use serde::Serialize;
 use tactus_core::GraspRecord;
 use tactus_grasp::stability::Variant;
 use tactus_io::dataset;
@@ -14,7 +15,7 @@ use crate::world::{
 };
 
 /// What paper 001's demo section found.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct StabilityResults {
     /// The grids, folds and repeats every study used.
     pub params: ExperimentParams,

@@ -1,5 +1,6 @@
 //! Paper 001's per-object protocol: the three variants of Table I (and of the box edge, IV-B),
 //! cross-validated with the baselines in the same folds, and the learning curves of Fig. 6.
+use serde::Serialize;
 use tactus_core::GraspRecord;
 use tactus_grasp::stability::{
     BaselineReport, Dataset, GridPoint, StabilityCv, StabilityParams, Variant, baselines,
@@ -12,7 +13,7 @@ use crate::error::ExperimentError;
 use crate::progress::Progress;
 
 /// One variant of one object: KLR's grid search and the baselines, in the same folds.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct VariantStudy {
     pub variant: Variant,
     pub cv: StabilityCv,
@@ -43,7 +44,7 @@ impl VariantStudy {
 }
 
 /// Every variant of one object, in the folds of one split.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ObjectStudy {
     pub object: String,
     pub n: usize,
@@ -105,7 +106,7 @@ pub fn study_object(
 }
 
 /// One learning curve of Fig. 6: a variant of an object at its Table I grid point.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Curve {
     pub object: String,
     pub variant: Variant,
