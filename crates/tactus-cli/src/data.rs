@@ -20,6 +20,19 @@ pub enum Command {
         #[arg(long)]
         csv: PathBuf,
     },
+    /// Join the shards of a collection (`tactus sim collect --shard K/N`, run on N machines)
+    /// into one dataset: the one a single machine would have collected, byte for byte.
+    ///
+    /// Every shard K of 1..N must be given once; shards of another collection (other seed,
+    /// hand, objects' files or protocol) are refused, naming the file.
+    Merge {
+        /// The shard datasets, in any order.
+        #[arg(required = true)]
+        shards: Vec<PathBuf>,
+        /// The merged dataset (Parquet).
+        #[arg(long)]
+        out: PathBuf,
+    },
 }
 
 /// Reads `file`, with the finished part files of a collection still running or interrupted
@@ -49,6 +62,15 @@ pub fn run(command: Command) -> Result<()> {
             let data = read(&file)?;
             export::write_csv(&data, &csv)?;
             println!("wrote {} trials to {}", data.records.len(), csv.display());
+        }
+        Command::Merge { shards, out } => {
+            let merged = dataset::merge_shards(&out, &shards)?;
+            println!(
+                "merged {} shards: {} trials to {}",
+                merged.shards,
+                merged.data.records.len(),
+                out.display()
+            );
         }
     }
     Ok(())

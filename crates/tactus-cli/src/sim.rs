@@ -6,7 +6,7 @@ use anyhow::{Context, Result, bail};
 use clap::{Subcommand, ValueEnum};
 use tactus_core::TrialId;
 use tactus_experiments::collection::{CollectionReport, collect_dataset};
-use tactus_sim::collect::{CollectionParams, Protocol};
+use tactus_sim::collect::{CollectionParams, Protocol, Shard};
 use tactus_sim::hand_check::check_hand;
 use tactus_sim::hands::Coupling;
 use tactus_sim::trial::{TrialConfig, exploration_spec, run_trial};
@@ -78,6 +78,12 @@ pub enum Command {
         /// Output dataset (Parquet).
         #[arg(long)]
         out: PathBuf,
+        /// Run only shard K of N (e.g. `--shard 2/8`): the trials whose index modulo N is K-1,
+        /// for every object. Run the N shards anywhere (a Slurm job array, a Kubernetes Indexed
+        /// Job: see deploy/), each into its own file, then join them with `tactus data merge`:
+        /// the result is the dataset one machine would have collected, byte for byte.
+        #[arg(long)]
+        shard: Option<Shard>,
     },
     /// List the object catalog: size, mass, friction, seed grasps.
     Catalog,
@@ -129,6 +135,7 @@ pub fn run(command: Command) -> Result<()> {
             edge_extent,
             config,
             out,
+            shard,
         } => {
             let trial: TrialConfig = config::load(config.as_deref())?;
             let catalog = Catalog::default_catalog()?;
@@ -139,6 +146,7 @@ pub fn run(command: Command) -> Result<()> {
                 seed,
                 protocol,
                 trial,
+                shard,
             };
             let report = collect_to(&catalog, &params, &counts, &out)?;
             println!("{report}");

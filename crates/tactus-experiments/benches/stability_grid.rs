@@ -22,6 +22,7 @@ fn bench(c: &mut Criterion) {
         seed: 1,
         protocol: Protocol::Explore,
         trial: TrialConfig::default(),
+        shard: None,
     };
     let counts = [("detergent_bottle".to_string(), 232)];
     let (data, _) = collect_dataset(

@@ -84,12 +84,13 @@ pub fn collect_dataset(
     let mut writer = IncrementalWriter::open(out, meta)?;
     let done_before = writer.done_keys();
     let done = |o: &str, id: TrialId| done_before.contains(&(o.to_string(), id));
-    let total: usize = counts.iter().map(|(_, n)| n).sum();
+    let mine = |n: usize| (0..n as u64).filter(|&i| params.runs(i));
+    let total: usize = counts.iter().map(|(_, n)| mine(*n).count()).sum();
     let already = counts
         .iter()
         .map(|(o, n)| {
             let seed = tactus_core::seed::sub_seed(params.seed, o);
-            (0..*n as u64)
+            mine(*n)
                 .filter(|&index| done(o, TrialId { seed, index }))
                 .count()
         })

@@ -46,6 +46,7 @@ impl DemoContext<'_> {
             seed: self.seed,
             protocol,
             trial: TrialConfig::default(),
+            shard: None,
         }
     }
 

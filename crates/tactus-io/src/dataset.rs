@@ -670,20 +670,140 @@ fn sources(path: &Path) -> Result<Vec<PathBuf>, IoError> {
 /// The trials of `sources`, each once (a later file's copy wins), ordered by object (as first
 /// seen) and index.
 fn merged_records(sources: &[PathBuf]) -> Result<Vec<GraspRecord>, IoError> {
+    let mut sets = Vec::with_capacity(sources.len());
+    for file in sources {
+        sets.push(read(file)?.records);
+    }
+    Ok(ordered(sets.into_iter().flatten()))
+}
+
+/// `records`, each trial once (a later copy wins), ordered by object (as first seen) and
+/// index.
+fn ordered(records: impl IntoIterator<Item = GraspRecord>) -> Vec<GraspRecord> {
     let mut all: BTreeMap<(String, TrialId), GraspRecord> = BTreeMap::new();
     let mut order: Vec<String> = Vec::new();
-    for file in sources {
-        for r in read(file)?.records {
-            if !order.contains(&r.object) {
-                order.push(r.object.clone());
-            }
-            all.insert(key(&r), r);
+    for r in records {
+        if !order.contains(&r.object) {
+            order.push(r.object.clone());
         }
+        all.insert(key(&r), r);
     }
     let rank = |o: &str| order.iter().position(|x| x == o).unwrap_or(usize::MAX);
     let mut records: Vec<GraspRecord> = all.into_values().collect();
     records.sort_by_key(|r| (rank(&r.object), r.trial.seed, r.trial.index));
-    Ok(records)
+    records
+}
+
+/// The key of a shard in a dataset's collection parameters (`{"index": K, "count": N}`, as
+/// `tactus sim collect --shard K/N` writes it).
+pub const SHARD_KEY: &str = "shard";
+
+/// What [`merge_shards`] joined.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Merged {
+    pub data: Dataset,
+    /// Shards joined (N of K/N).
+    pub shards: usize,
+}
+
+/// Joins the `N` shard datasets of one collection (each made by `--shard K/N`, every K once,
+/// in any order) into `out`: the dataset one machine would have collected, byte for byte (the
+/// same metadata without the shard, the same trials in the same order). Shards of different
+/// collections (other parameters, hand, pads or world fingerprints), a missing or repeated
+/// shard, or a trial found in two shards are errors that name the file.
+pub fn merge_shards(out: &Path, shards: &[PathBuf]) -> Result<Merged, IoError> {
+    let shard_of = |path: &Path, meta: &DatasetMeta| -> Result<(usize, usize), IoError> {
+        let s = &meta.collection[SHARD_KEY];
+        let field = |k: &str| s[k].as_u64().map(|v| v as usize);
+        match (field("index"), field("count")) {
+            (Some(k), Some(n)) if k >= 1 && k <= n => Ok((k, n)),
+            _ => Err(content_err(
+                path,
+                "is not a shard of a collection (no shard K/N in its collection parameters)",
+            )),
+        }
+    };
+    let mut read_shards = Vec::with_capacity(shards.len());
+    for path in shards {
+        let d = read(path)?;
+        let (k, n) = shard_of(path, &d.meta)?;
+        read_shards.push((k, n, path.clone(), d));
+    }
+    read_shards.sort_by_key(|(k, ..)| *k);
+    let Some((_, n, first_path, first)) = read_shards.first() else {
+        return Err(content_err(out, "no shards to merge"));
+    };
+    let n = *n;
+    let strip = |meta: &DatasetMeta| {
+        let mut m = meta.clone();
+        if let Some(c) = m.collection.as_object_mut() {
+            c.remove(SHARD_KEY);
+        }
+        m
+    };
+    let mut meta = strip(&first.meta);
+    for (i, (k, count, path, d)) in read_shards.iter().enumerate() {
+        if *count != n {
+            return Err(content_err(
+                path,
+                format!(
+                    "is shard {k}/{count}, but {} is a shard of {n}",
+                    first_path.display()
+                ),
+            ));
+        }
+        if *k != i + 1 {
+            let missing = if *k > i + 1 { i + 1 } else { *k };
+            return Err(content_err(
+                path,
+                format!(
+                    "shard {missing}/{n} is {}",
+                    if *k > i + 1 { "missing" } else { "given twice" }
+                ),
+            ));
+        }
+        strip(&d.meta)
+            .check_compatible(&meta)
+            .map_err(|why| IoError::Incompatible {
+                path: path.clone(),
+                why: format!("{why}, unlike {}", first_path.display()),
+            })?;
+        for (key, value) in &d.meta.world {
+            meta.world
+                .entry(key.clone())
+                .or_insert_with(|| value.clone());
+        }
+    }
+    if read_shards.len() != n {
+        return Err(content_err(
+            out,
+            format!(
+                "{} of {n} shards given: shard {}/{n} is missing",
+                read_shards.len(),
+                read_shards.len() + 1
+            ),
+        ));
+    }
+    let mut seen = BTreeSet::new();
+    for (_, _, path, d) in &read_shards {
+        for r in &d.records {
+            if !seen.insert(key(r)) {
+                return Err(content_err(
+                    path,
+                    format!(
+                        "trial {} of {} is in another shard too",
+                        r.trial.index, r.object
+                    ),
+                ));
+            }
+        }
+    }
+    let records = ordered(read_shards.into_iter().flat_map(|(.., d)| d.records));
+    write(out, &meta, &records)?;
+    Ok(Merged {
+        data: Dataset { meta, records },
+        shards: n,
+    })
 }
 
 /// What [`read_collected`] found.

@@ -34,6 +34,68 @@ pub struct CollectionParams {
     pub seed: u64,
     pub protocol: Protocol,
     pub trial: TrialConfig,
+    /// Run only this shard's trials (a collection split over machines); absent for a whole
+    /// collection, so a merged dataset has the metadata of one collected on one machine.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shard: Option<Shard>,
+}
+
+/// One of `count` shards of a collection: the trials whose index modulo `count` is
+/// `index - 1`, for every object. Every trial belongs to exactly one shard, each shard holds
+/// about the same share of every object, and which trials a shard runs depends only on the
+/// index, not on the machine or the thread count.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Shard {
+    /// 1-based: shard 1 of 3 is the first.
+    pub index: usize,
+    pub count: usize,
+}
+
+impl Shard {
+    /// Shard `index` of `count` (`1 <= index <= count`).
+    pub fn new(index: usize, count: usize) -> Result<Self, SimError> {
+        if count == 0 || index == 0 || index > count {
+            return Err(SimError::Config {
+                what: "shard".into(),
+                reason: format!("{index}/{count}: need 1 <= K <= N in K/N"),
+            });
+        }
+        Ok(Self { index, count })
+    }
+
+    /// Whether trial `index` (of any object) belongs to this shard.
+    pub fn contains(&self, trial_index: u64) -> bool {
+        trial_index % self.count as u64 == (self.index - 1) as u64
+    }
+}
+
+impl std::str::FromStr for Shard {
+    type Err = SimError;
+
+    /// `K/N`, e.g. `2/8`.
+    fn from_str(text: &str) -> Result<Self, SimError> {
+        let bad = || SimError::Config {
+            what: "shard".into(),
+            reason: format!("{text:?} is not K/N (shard K of N, e.g. 2/8)"),
+        };
+        let (k, n) = text.split_once('/').ok_or_else(bad)?;
+        let k = k.trim().parse().map_err(|_| bad())?;
+        let n = n.trim().parse().map_err(|_| bad())?;
+        Shard::new(k, n)
+    }
+}
+
+impl std::fmt::Display for Shard {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}/{}", self.index, self.count)
+    }
+}
+
+impl CollectionParams {
+    /// Whether trial `index` is this collection's to run (all are, unless it is a shard).
+    pub fn runs(&self, trial_index: u64) -> bool {
+        self.shard.is_none_or(|s| s.contains(trial_index))
+    }
 }
 
 /// Trials that could not be completed (the physics diverged), with the reason.
@@ -91,6 +153,7 @@ pub fn collect<E: std::error::Error + Send + 'static>(
             )?),
         };
         let todo: Vec<TrialId> = (0..*count as u64)
+            .filter(|&index| params.runs(index))
             .map(|index| TrialId { seed, index })
             .filter(|id| !done(name, *id))
             .collect();

@@ -35,6 +35,7 @@ fn params() -> CollectionParams {
         seed: 9,
         protocol: Protocol::Explore,
         trial: TrialConfig::default(),
+        shard: None,
     }
 }
 
