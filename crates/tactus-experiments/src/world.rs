@@ -1,9 +1,8 @@
 //! The simulated world of papers 001 and 002: the datasets every grasp experiment learns from,
 //! and what they hold (the stable/unstable mix per object and configuration).
 use serde::Serialize;
-use tactus_io::dataset::Dataset;
 use tactus_io::summary::{Summary, summarize};
-use tactus_sim::collect::Protocol;
+use tactus_sim::collect::{CollectionParams, Protocol};
 
 use crate::collection::CollectionReport;
 use crate::demo::DemoContext;
@@ -47,6 +46,9 @@ pub struct DatasetMix {
     pub title: String,
     /// Its file name in the output directory.
     pub file: String,
+    /// The collection that made it: its parameters and the trials per object, in order.
+    pub params: CollectionParams,
+    pub counts: Vec<(String, usize)>,
     /// Trials and verdicts per object and configuration.
     pub summary: Summary,
     /// What this run collected, resumed or reused.
@@ -62,40 +64,44 @@ pub struct WorldResults {
 /// Collects (or reuses) the demo's datasets and says what they hold.
 pub fn demo(ctx: &DemoContext) -> Result<WorldResults, ExperimentError> {
     let sdh = "sdh";
-    let mix =
-        |title: &str, file: &str, (data, collection): (Dataset, CollectionReport)| DatasetMix {
+    let mix = |title: &str, file: &str, params: CollectionParams, counts: Vec<(String, usize)>| {
+        let (data, collection) = ctx.dataset(file, &params, &counts)?;
+        Ok::<_, ExperimentError>(DatasetMix {
             title: title.into(),
             file: file.into(),
+            params,
+            counts,
             summary: summarize(&data),
             collection,
-        };
-    let d001 = ctx.dataset(
-        FILE_001,
-        &ctx.params(sdh, Protocol::Explore),
-        &counts(&PAPER_001),
-    )?;
+        })
+    };
     let box_obj = ctx.catalog.get("box")?;
     let edge = Protocol::Edge {
         direction: [0.0, 1.0, 0.0],
         extent: box_obj.size().y / 2.0 - 0.01,
     };
-    let dedge = ctx.dataset(FILE_001_EDGE, &ctx.params(sdh, edge), &[("box".into(), 50)])?;
     let mut list002: Vec<(String, usize)> = counts(&PAPER_002_TRAINING);
     list002.extend(counts(&PAPER_002_NOVEL));
-    let d002 = ctx.dataset(FILE_002, &ctx.params(sdh, Protocol::Explore), &list002)?;
     Ok(WorldResults {
         datasets: vec![
             mix(
                 "Paper 001 IV-A: exploration around the seed grasps",
                 FILE_001,
-                d001,
-            ),
+                ctx.params(sdh, Protocol::Explore),
+                counts(&PAPER_001),
+            )?,
             mix(
                 "Paper 001 IV-B: the box's top edge, middle to extremity",
                 FILE_001_EDGE,
-                dedge,
-            ),
-            mix("Paper 002 V: training and novel objects", FILE_002, d002),
+                ctx.params(sdh, edge),
+                vec![("box".into(), 50)],
+            )?,
+            mix(
+                "Paper 002 V: training and novel objects",
+                FILE_002,
+                ctx.params(sdh, Protocol::Explore),
+                list002,
+            )?,
         ],
     })
 }

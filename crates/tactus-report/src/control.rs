@@ -8,11 +8,11 @@ use tactus_experiments::control::{ClassSummary, ControlResults, LOSS_STAGES, gro
 use tactus_grasp::replay::{Replay, ReplayRequest};
 
 use crate::error::ReportError;
-use crate::html::Report;
+use crate::html::{Headline, Report};
 use crate::plot::{
     EventMarker, Rendered, TimeSeriesChart, TimeSeriesPanel, TimeSeriesTrace, render,
 };
-use crate::table::{Cell, Table};
+use crate::table::{Cell, Table, Value};
 
 /// The title of the pick-and-place table of `trials` trials per object and controller.
 pub fn summary_title(hand: &str, rate_hz: f64, trials: usize, seed: u64) -> String {
@@ -59,6 +59,32 @@ pub fn section(report: &mut Report, r: &ControlResults, out: &Path) -> Result<()
          out the arm's start of descent). Both run the same seeded trials. Run `tactus control \
          table` for the full 50 trials per class.",
     );
+    s.command(format!(
+        "tactus control table --trials {} --seed {} --out DIR",
+        r.trials, r.seed
+    ));
+    let success = |object: &str, controller: &str| {
+        r.summaries
+            .iter()
+            .find(|c| c.object == object && c.controller == controller)
+            .filter(|c| c.trials > c.failures)
+            .map(|c| Value::percent(c.success as f64 / (c.trials - c.failures) as f64, 0))
+    };
+    let mut objects: Vec<&str> = Vec::new();
+    for c in &r.summaries {
+        if !objects.contains(&c.object.as_str()) {
+            objects.push(&c.object);
+        }
+    }
+    for object in objects {
+        s.headline(Headline {
+            figure: format!("pick and place, {object}: placed ({} trials)", r.trials),
+            paper: None,
+            faithful: success(object, "faithful"),
+            improved: success(object, "improved"),
+            peer: None,
+        });
+    }
     s.table(summary_table(
         &summary_title(&r.cfg.hand, r.cfg.sensor_rate_hz, r.trials, r.seed),
         &r.summaries,

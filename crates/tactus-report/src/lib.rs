@@ -16,5 +16,5 @@ mod table;
 pub mod world;
 
 pub use error::ReportError;
-pub use html::{REPORT_FILE, Report, Run, Section, escape};
+pub use html::{Headline, REPORT_FILE, Report, Run, Section, escape};
 pub use table::{Cell, Table, Value};

@@ -11,7 +11,7 @@ use tactus_grasp::stability::{GridPoint, Selection, Variant};
 use tactus_learn::validate::CvScore;
 
 use crate::error::ReportError;
-use crate::html::Report;
+use crate::html::{Headline, Report};
 use crate::plot::{Chart, LineChart, LineSeries, ReliabilityCurve, ReliabilityDiagram, render};
 use crate::table::{Cell, Table, Value};
 
@@ -322,6 +322,51 @@ pub fn section(report: &mut Report, r: &StabilityResults, out: &Path) -> Result<
          {:?}; the baselines are scored in the same folds. The rate in brackets is the paper's.",
         model.folds, model.seed, model.sigma_t, model.c
     ));
+    for study in r.all_studies() {
+        let Some(both) = study.variant(Variant::TactilePose) else {
+            continue;
+        };
+        let paper = if study.object == "box" {
+            paper_edge_rate(Variant::TactilePose)
+        } else {
+            paper_rate(&study.object, Variant::TactilePose)
+        };
+        let (name, peer) = both.best_baseline();
+        s.headline(Headline {
+            figure: format!(
+                "{}, {}: KLR on touch and pose, 10-fold CV",
+                if study.object == "box" {
+                    "IV-B box edge"
+                } else {
+                    "Table I"
+                },
+                study.object
+            ),
+            paper: paper.map(|p| Value::percent(p, 0)),
+            faithful: Some(Value::percent(both.accuracy(), 1)),
+            improved: None,
+            peer: Some((name, Value::percent(peer, 1))),
+        });
+    }
+    if let Some(klr) = r.cross_object.scores.first() {
+        let peer = r.cross_object.scores[2..]
+            .iter()
+            .filter(|s| s.model != "majority class")
+            .max_by(|a, b| a.novel.accuracy.total_cmp(&b.novel.accuracy));
+        s.headline(Headline {
+            figure: "One model, paper 002's novel objects (never seen)".into(),
+            paper: None,
+            faithful: None,
+            improved: Some(Value::percent(klr.novel.accuracy, 1)),
+            peer: peer.map(|p| (p.model.clone(), Value::percent(p.novel.accuracy, 1))),
+        });
+    }
+    for study in &r.studies {
+        s.command(format!(
+            "tactus stability cv --data grasps_001.parquet --object {} --variant both --seed {}",
+            study.object, model.seed
+        ));
+    }
     s.table(rates_table(
         "Table I: correct classification rates, 10-fold CV (IV-A)",
         &r.studies,

@@ -75,6 +75,16 @@ impl Value {
         }
     }
 
+    /// The value as tables show it ("87.3%", "0.81 ± 0.04"); one that cannot be shown (NaN)
+    /// shows as missing.
+    pub fn render(&self) -> String {
+        if self.problem().is_some() {
+            MISSING.to_string()
+        } else {
+            self.format()
+        }
+    }
+
     fn format(&self) -> String {
         match self {
             Value::Int(i) => i.to_string(),
@@ -389,7 +399,8 @@ impl Table {
     pub(super) fn write_html(&self, out: &mut String) {
         let shapes = self.shapes();
         let any_compared = shapes.iter().any(|s| s.compared);
-        out.push_str("<table>\n");
+        // Wide tables scroll inside their own box instead of running off the page.
+        out.push_str("<div class=\"table-wrap\">\n<table>\n");
         if !self.title.is_empty() {
             let _ = writeln!(out, "<caption>{}</caption>", escape(&self.title));
         }
@@ -437,9 +448,14 @@ impl Table {
             }
             out.push_str("</tr>\n");
         }
-        out.push_str("</tbody>\n</table>\n");
+        out.push_str("</tbody>\n</table>\n</div>\n");
         if let Some(note) = &self.note {
-            let _ = writeln!(out, "<p class=\"note\">{}</p>", escape(note));
+            // The definitions stay one click away: the table itself is what a reader scans.
+            let _ = writeln!(
+                out,
+                "<details class=\"note\"><summary>Definitions</summary><p>{}</p></details>",
+                escape(note)
+            );
         }
     }
 }

@@ -1,7 +1,8 @@
 //! The simulated world's datasets for reading: trials and verdicts per object and
 //! configuration, and the demo's section that shows them.
-use tactus_experiments::world::WorldResults;
+use tactus_experiments::world::{DatasetMix, WorldResults};
 use tactus_io::summary::Summary;
+use tactus_sim::collect::Protocol;
 
 use crate::error::ReportError;
 use crate::html::Report;
@@ -49,6 +50,26 @@ pub fn section(report: &mut Report, r: &WorldResults) -> Result<(), ReportError>
     for d in &r.datasets {
         s.table(mix_table(&d.title, &d.summary)?);
         s.paragraph(d.collection.to_string());
+        s.command(collect_command(d));
     }
     Ok(())
+}
+
+/// The `tactus sim collect` command that makes dataset `d` on its own.
+pub fn collect_command(d: &DatasetMix) -> String {
+    let join = |parts: Vec<String>| parts.join(",");
+    let objects = join(d.counts.iter().map(|(o, _)| o.clone()).collect());
+    let per_object = join(d.counts.iter().map(|(_, n)| n.to_string()).collect());
+    let mut cmd = format!(
+        "tactus sim collect --hand {} --objects {objects} --per-object {per_object} --seed {}",
+        d.params.hand, d.params.seed
+    );
+    if let Protocol::Edge { direction, extent } = &d.params.protocol {
+        let dir = join(direction.iter().map(|v| v.to_string()).collect());
+        cmd.push_str(&format!(
+            " --protocol edge --edge-direction {dir} --edge-extent {extent}"
+        ));
+    }
+    cmd.push_str(&format!(" --out {}", d.file));
+    cmd
 }

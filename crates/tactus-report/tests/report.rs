@@ -258,3 +258,60 @@ fn report_refuses_missing_figures_and_writes_atomically() {
     assert_eq!(names, [REPORT_FILE, "s.json", "t.json"]);
     assert!(std::fs::read_to_string(&path).unwrap().contains("more"));
 }
+
+#[test]
+fn the_summary_links_each_headline_to_its_section_and_data_and_the_files_are_listed() {
+    use tactus_report::Headline;
+    let dir = Scratch::new("summary");
+    std::fs::write(dir.path("grasps.parquet"), b"x").unwrap();
+    let mut report = Report::new("summary");
+    report.section("World").paragraph("no headline");
+    report
+        .section("Paper 001: stability")
+        .headline(Headline {
+            figure: "Table I, mug".into(),
+            paper: Some(Value::percent(0.93, 0)),
+            faithful: Some(Value::percent(0.815, 1)),
+            improved: None,
+            peer: Some(("kNN".into(), Value::percent(0.7, 1))),
+        })
+        .command("tactus stability cv --data g.parquet")
+        .table(success_table().with_note("rate = placed / trials"));
+    let path = report.write(&dir.0).unwrap();
+    let html = std::fs::read_to_string(&path).unwrap();
+    let summary = &html[html.find("<section id=\"summary\">").expect("summary")..];
+    let summary = &summary[..summary.find("</section>").unwrap()];
+    assert!(
+        summary.contains("<a href=\"#s2\">Paper 001: stability</a>"),
+        "{summary}"
+    );
+    assert!(
+        summary.contains(">93%<") && summary.contains(">81.5%<"),
+        "{summary}"
+    );
+    assert!(summary.contains("70.0% (kNN)"), "{summary}");
+    assert!(
+        summary.contains("href=\"paper-001-stability.json\""),
+        "{summary}"
+    );
+    assert_eq!(
+        summary.matches("<tr>").count(),
+        2,
+        "one headline row and the header"
+    );
+    // The rerun command, the definitions folded away, wide tables in a scrolling box.
+    assert!(html.contains("<code>tactus stability cv --data g.parquet</code>"));
+    assert!(html.contains("<details class=\"note\"><summary>Definitions</summary><p>rate"));
+    assert!(html.contains("<div class=\"table-wrap\">"));
+    // Every file of the directory is linked, the results files too.
+    let files = &html[html.find("<section id=\"files\">").expect("files")..];
+    for f in ["grasps.parquet", "paper-001-stability.json", "world.json"] {
+        assert!(files.contains(&format!("<a href=\"{f}\">")), "{f}: {files}");
+    }
+    // The headline is in the section's results file too.
+    let v: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.path("paper-001-stability.json")).unwrap(),
+    )
+    .unwrap();
+    assert_eq!(v["headlines"][0]["figure"], "Table I, mug");
+}

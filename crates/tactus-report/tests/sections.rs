@@ -215,6 +215,17 @@ fn the_world_section_tables_each_dataset() {
         datasets: vec![tactus_experiments::world::DatasetMix {
             title: "mix".into(),
             file: "g.parquet".into(),
+            params: tactus_sim::collect::CollectionParams {
+                hand: "sdh".into(),
+                seed: 3,
+                protocol: tactus_sim::collect::Protocol::Edge {
+                    direction: [0.0, 1.0, 0.0],
+                    extent: 0.05,
+                },
+                trial: Default::default(),
+                shard: None,
+            },
+            counts: vec![("box".into(), 12), ("mug".into(), 12)],
             summary: summary.clone(),
             collection: tactus_experiments::collection::CollectionReport {
                 out: file.clone(),
@@ -232,6 +243,13 @@ fn the_world_section_tables_each_dataset() {
     assert_eq!(t[0].rows().len(), summary.groups.len() + 1);
     let shown = t[0].to_terminal();
     assert!(shown.contains("24"), "{shown}");
+    // The command that makes the dataset alone.
+    let cmd = tactus_report::world::collect_command(&results.datasets[0]);
+    assert_eq!(
+        cmd,
+        "tactus sim collect --hand sdh --objects box,mug --per-object 12,12 --seed 3 \
+         --protocol edge --edge-direction 0,1,0 --edge-extent 0.05 --out g.parquet"
+    );
     let v = serde_json::to_value(&results).unwrap();
     let groups = v["datasets"][0]["summary"]["groups"].as_array().unwrap();
     assert_eq!(groups.len(), summary.groups.len());
