@@ -36,10 +36,74 @@ pub fn write_csvs(
     Ok([summary, trials])
 }
 
+/// The file name of the Foxglove layout written beside the recordings.
+pub const FOXGLOVE_LAYOUT: &str = "foxglove_layout.json";
+
+/// A Foxglove layout for the controller's recordings (import it in Foxglove's layout menu, then
+/// open a recording): the fingers' observed and desired pressure (`F_obs`, `F_des`) and the slip
+/// cue against its threshold as plots, the controller's phase as state transitions, the events
+/// as raw messages. The paths are the recording's channels
+/// (`tactus_grasp::recording::CYCLE_TOPIC`, `EVENT_TOPIC`) and `CycleRecord`'s fields; the
+/// layout follows Foxglove's exported-layout JSON (`configById` of panels and a `layout` tree of
+/// splits).
+pub fn foxglove_layout(fingers: usize) -> serde_json::Value {
+    use tactus_grasp::recording::{CYCLE_TOPIC, EVENT_TOPIC};
+    let path = |field: &str| serde_json::json!({ "value": format!("{CYCLE_TOPIC}.{field}"), "enabled": true, "timestampMethod": "receiveTime" });
+    let mut pressures = Vec::new();
+    for f in 0..fingers {
+        pressures.push(path(&format!("f_obs[{f}]")));
+        pressures.push(path(&format!("f_des[{f}]")));
+    }
+    serde_json::json!({
+        "configById": {
+            "Plot!pressures": {
+                "title": "F_obs and F_des per finger (counts)",
+                "paths": pressures,
+                "showLegend": true,
+            },
+            "Plot!slip": {
+                "title": "slip cue and threshold",
+                "paths": [path("slip_magnitude"), path("slip_threshold"), path("slip_bandpass")],
+                "showLegend": true,
+            },
+            "StateTransitions!phase": {
+                "paths": [{ "value": format!("{CYCLE_TOPIC}.phase"), "timestampMethod": "receiveTime" }],
+            },
+            "RawMessages!events": { "topicPath": EVENT_TOPIC },
+        },
+        "globalVariables": {},
+        "userNodes": {},
+        "playbackConfig": { "speed": 1.0 },
+        "layout": {
+            "direction": "row",
+            "splitPercentage": 65,
+            "first": {
+                "direction": "column",
+                "splitPercentage": 60,
+                "first": "Plot!pressures",
+                "second": "Plot!slip",
+            },
+            "second": {
+                "direction": "column",
+                "splitPercentage": 30,
+                "first": "StateTransitions!phase",
+                "second": "RawMessages!events",
+            },
+        },
+    })
+}
+
 /// Paper 003's section of the demo report: the table, where the trials went wrong, the CSV
 /// files and the replays' figures, written into `out`.
 pub fn section(report: &mut Report, r: &ControlResults, out: &Path) -> Result<(), ReportError> {
     write_csvs(out, &r.summaries, &r.results)?;
+    let fingers = r.recordings.first().map_or(0, |rec| rec.fingers);
+    let layout =
+        serde_json::to_vec_pretty(&foxglove_layout(fingers)).map_err(|e| ReportError::Report {
+            title: FOXGLOVE_LAYOUT.into(),
+            reason: e.to_string(),
+        })?;
+    tactus_io::atomic::write(&out.join(FOXGLOVE_LAYOUT), &layout)?;
     let mut figures = Vec::new();
     for rec in &r.recordings {
         figures.extend(replay_figures(
@@ -96,6 +160,11 @@ pub fn section(report: &mut Report, r: &ControlResults, out: &Path) -> Result<()
     for (f, caption) in &figures {
         s.figure(f, caption.clone());
     }
+    s.paragraph(format!(
+        "The recordings (control_a.mcap, control_b.mcap) open in Foxglove; {FOXGLOVE_LAYOUT} \
+         beside them is a layout of their pressures, slip cue, phases and events (import it from \
+         Foxglove's layout menu)."
+    ));
     Ok(())
 }
 

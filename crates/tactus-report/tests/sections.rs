@@ -134,9 +134,18 @@ fn the_control_section_shows_and_writes_the_trials_numbers() {
         "control_b.mcap",
         "control_a_lowpass.svg",
         "control_b_highpass.png",
+        "foxglove_layout.json",
     ] {
         assert!(dir.path().join(f).is_file(), "{f}");
     }
+    // The Foxglove layout plots each finger's pressures from the recording's cycle channel.
+    let layout = json(&dir.path().join("foxglove_layout.json"));
+    let paths = layout["configById"]["Plot!pressures"]["paths"]
+        .as_array()
+        .unwrap();
+    assert_eq!(paths.len(), 2 * r.recordings[0].fingers);
+    assert_eq!(r.recordings[0].fingers, 3);
+    assert_eq!(paths[0]["value"], "/tactus/controller/cycle.f_obs[0]");
     // The per-trial CSV: one line a trial, and its success column adds up to each summary.
     let text = std::fs::read_to_string(dir.path().join("pick_place_trials.csv")).unwrap();
     let mut lines = text.lines();

@@ -307,6 +307,8 @@ pub struct DemoRecording {
     pub path: PathBuf,
     pub request: ReplayRequest,
     pub replay: Replay,
+    /// Fingers (pressure channels a cycle) the recording holds.
+    pub fingers: usize,
 }
 
 /// Records experiments A and B into the demo's output directory (`control_a.mcap`,
@@ -320,11 +322,13 @@ pub fn demo_recordings(ctx: &DemoContext) -> Result<Vec<DemoRecording>, Experime
         let rec = Recording::open(&path)?;
         let request = experiment.request();
         let replay = replay(&rec, &request)?;
+        let fingers = rec.cycles.first().map_or(0, |c| c.f_obs.len());
         out.push(DemoRecording {
             experiment,
             path,
             request,
             replay,
+            fingers,
         });
     }
     Ok(out)
