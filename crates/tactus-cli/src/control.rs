@@ -176,14 +176,12 @@ pub fn run(command: Command) -> Result<()> {
 fn controller_file(path: &Path, rate_hz: f64) -> Result<ControllerConfig> {
     let mut c: ControllerConfig = config::load(Some(path))?;
     c.sensing.sample_rate_hz = rate_hz;
-    c.validate()?;
+    c.validate().with_context(|| config::invalid(Some(path)))?;
     Ok(c)
 }
 
 fn scenario(path: Option<&Path>) -> Result<PickPlaceConfig> {
-    let cfg: PickPlaceConfig = config::load(path)?;
-    cfg.validate()?;
-    Ok(cfg)
+    config::load_checked(path, PickPlaceConfig::validate)
 }
 
 #[allow(clippy::too_many_arguments)]

@@ -137,7 +137,8 @@ pub fn run(command: Command) -> Result<()> {
             out,
             shard,
         } => {
-            let trial: TrialConfig = config::load(config.as_deref())?;
+            let trial: TrialConfig =
+                config::load_checked(config.as_deref(), TrialConfig::validate)?;
             let catalog = Catalog::default_catalog()?;
             let counts = counts(&objects, &per_object)?;
             let protocol = protocol_of(&catalog, &objects, protocol, &edge_direction, edge_extent)?;
@@ -228,8 +229,7 @@ fn trial(
     config: Option<&Path>,
     mjcf: Option<&Path>,
 ) -> Result<()> {
-    let config: TrialConfig = config::load(config)?;
-    config.validate()?;
+    let config: TrialConfig = config::load_checked(config, TrialConfig::validate)?;
     let catalog = Catalog::default_catalog()?;
     let spec = catalog.get(object)?.clone();
     let hand = HandModel::resolve(hand)?;

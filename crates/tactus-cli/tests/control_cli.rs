@@ -69,4 +69,39 @@ fn a_users_controller_file_replaces_the_improved_one() {
     assert!(!o.status.success());
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("k_f"), "{err}");
+    assert!(err.contains("bad.toml"), "the error names the file: {err}");
+
+    // A scenario or trial configuration with a value out of range names its file too, not only
+    // the key.
+    let scenario = dir.path().join("scenario.toml");
+    std::fs::write(&scenario, "sensor_rate_hz = -1.0\n").unwrap();
+    let o = tactus(&[
+        "control",
+        "table",
+        "--trials",
+        "1",
+        "--config",
+        scenario.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("scenario.toml") && err.contains("sensor_rate_hz"),
+        "{err}"
+    );
+    let trial = dir.path().join("trial.toml");
+    std::fs::write(&trial, "lift_height = -0.05\n").unwrap();
+    let o = tactus(&[
+        "sim",
+        "trial",
+        "--object",
+        "mug",
+        "--config",
+        trial.to_str().unwrap(),
+    ]);
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("trial.toml") && err.contains("lift_height"), "{err}");
 }
