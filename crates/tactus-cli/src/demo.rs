@@ -42,7 +42,7 @@ pub fn run(args: Args) -> Result<()> {
     let mut report = Report::new("Tactus demo: the papers' experiments, reduced")
         .with_run(Run::this_process(args.seed));
     let out = args.out.as_path();
-    tactus_report::world::section(&mut report, &tactus_experiments::world::demo(&ctx)?)?;
+    tactus_report::world::section(&mut report, &tactus_experiments::world::demo(&ctx)?, out)?;
     print_last(&report);
     let control = tactus_experiments::control::demo(&ctx)?;
     tactus_report::control::section(&mut report, &control, out)?;

@@ -103,5 +103,8 @@ fn a_users_controller_file_replaces_the_improved_one() {
     ]);
     assert!(!o.status.success());
     let err = String::from_utf8_lossy(&o.stderr);
-    assert!(err.contains("trial.toml") && err.contains("lift_height"), "{err}");
+    assert!(
+        err.contains("trial.toml") && err.contains("lift_height"),
+        "{err}"
+    );
 }

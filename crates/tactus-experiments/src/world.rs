@@ -7,6 +7,7 @@ use tactus_sim::collect::{CollectionParams, Protocol};
 use crate::collection::CollectionReport;
 use crate::demo::DemoContext;
 use crate::error::ExperimentError;
+use crate::pictures::{Pictures, grasp_pictures};
 
 /// Paper 001 IV-A: the detergent bottle (232 grasps) and the coffee pot (110).
 pub const PAPER_001: [(&str, usize); 2] = [("detergent_bottle", 232), ("coffee_pot", 110)];
@@ -55,10 +56,12 @@ pub struct DatasetMix {
     pub collection: CollectionReport,
 }
 
-/// The world section's results: its datasets, in the order they were collected.
+/// The world section's results: its datasets, in the order they were collected, and pictures
+/// of a stable and a failed grasp of each of paper 001's objects.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct WorldResults {
     pub datasets: Vec<DatasetMix>,
+    pub pictures: Pictures,
 }
 
 /// Collects (or reuses) the demo's datasets and says what they hold.
@@ -82,26 +85,34 @@ pub fn demo(ctx: &DemoContext) -> Result<WorldResults, ExperimentError> {
     };
     let mut list002: Vec<(String, usize)> = counts(&PAPER_002_TRAINING);
     list002.extend(counts(&PAPER_002_NOVEL));
-    Ok(WorldResults {
-        datasets: vec![
-            mix(
-                "Paper 001 IV-A: exploration around the seed grasps",
-                FILE_001,
-                ctx.params(sdh, Protocol::Explore),
-                counts(&PAPER_001),
-            )?,
-            mix(
-                "Paper 001 IV-B: the box's top edge, middle to extremity",
-                FILE_001_EDGE,
-                ctx.params(sdh, edge),
-                vec![("box".into(), 50)],
-            )?,
-            mix(
-                "Paper 002 V: training and novel objects",
-                FILE_002,
-                ctx.params(sdh, Protocol::Explore),
-                list002,
-            )?,
-        ],
-    })
+    let datasets = vec![
+        mix(
+            "Paper 001 IV-A: exploration around the seed grasps",
+            FILE_001,
+            ctx.params(sdh, Protocol::Explore),
+            counts(&PAPER_001),
+        )?,
+        mix(
+            "Paper 001 IV-B: the box's top edge, middle to extremity",
+            FILE_001_EDGE,
+            ctx.params(sdh, edge),
+            vec![("box".into(), 50)],
+        )?,
+        mix(
+            "Paper 002 V: training and novel objects",
+            FILE_002,
+            ctx.params(sdh, Protocol::Explore),
+            list002,
+        )?,
+    ];
+    let d001 = tactus_io::dataset::read(&ctx.path(FILE_001))?;
+    let objects: Vec<&str> = PAPER_001.iter().map(|(o, _)| *o).collect();
+    let pictures = grasp_pictures(
+        ctx.catalog,
+        &datasets[0].params,
+        &d001.records,
+        &objects,
+        &ctx.out,
+    )?;
+    Ok(WorldResults { datasets, pictures })
 }

@@ -42,6 +42,12 @@ enum Block {
     Code(String),
     /// The command that reruns the section's experiment on its own.
     Command(String),
+    /// A picture (PNG) rendered from the simulation, beside a chart (a tactile frame).
+    Picture {
+        png: PathBuf,
+        caption: String,
+        beside: Option<Rendered>,
+    },
 }
 
 /// One headline figure of a section, for the report's summary at the top: what the paper
@@ -90,6 +96,22 @@ impl Section {
     /// A headline figure for the summary at the top of the report.
     pub fn headline(&mut self, headline: Headline) -> &mut Self {
         self.headlines.push(headline);
+        self
+    }
+
+    /// A picture of the simulation (a PNG under the report's directory), with `beside` (a
+    /// chart: the tactile frame of the same moment) to its right.
+    pub fn picture(
+        &mut self,
+        png: &Path,
+        beside: Option<&Rendered>,
+        caption: impl Into<String>,
+    ) -> &mut Self {
+        self.blocks.push(Block::Picture {
+            png: png.to_path_buf(),
+            caption: caption.into(),
+            beside: beside.cloned(),
+        });
         self
     }
 
@@ -263,6 +285,35 @@ impl Report {
             Block::Code(text) => {
                 let _ = writeln!(out, "<pre><code>{}</code></pre>", escape(text));
             }
+            Block::Picture {
+                png,
+                caption,
+                beside,
+            } => {
+                let src = self.link(base, png)?;
+                out.push_str("<figure class=\"picture\">\n<div class=\"pair\">");
+                let _ = write!(
+                    out,
+                    "<img src=\"{src}\" alt=\"{}\" class=\"render\">",
+                    escape(caption)
+                );
+                if let Some(chart) = beside {
+                    let svg = self.link(base, &chart.svg)?;
+                    let png = self.link(base, &chart.png)?;
+                    let (w, h) = chart.size;
+                    let _ = write!(
+                        out,
+                        "<picture><source srcset=\"{svg}\" type=\"image/svg+xml\"><img src=\"{png}\" \
+                         alt=\"{}\" width=\"{w}\" height=\"{h}\"></picture>",
+                        escape(&chart.title)
+                    );
+                }
+                let _ = writeln!(
+                    out,
+                    "</div>\n<figcaption>{}</figcaption>\n</figure>",
+                    escape(caption)
+                );
+            }
             Block::Command(text) => {
                 let _ = writeln!(
                     out,
@@ -406,8 +457,19 @@ impl Report {
     /// every figure it links exists; returns the report's path.
     pub fn write(&self, dir: &Path) -> Result<PathBuf, ReportError> {
         for block in self.sections.iter().flat_map(|s| &s.blocks) {
-            if let Block::Figure { image, .. } = block {
-                for file in [&image.svg, &image.png] {
+            let files: Vec<&PathBuf> = match block {
+                Block::Figure { image, .. } => vec![&image.svg, &image.png],
+                Block::Picture { png, beside, .. } => {
+                    let mut f = vec![png];
+                    if let Some(b) = beside {
+                        f.extend([&b.svg, &b.png]);
+                    }
+                    f
+                }
+                _ => Vec::new(),
+            };
+            {
+                for file in files {
                     if !file.is_file() {
                         return Err(ReportError::Report {
                             title: self.title.clone(),
@@ -548,6 +610,9 @@ p.rerun { font-size: 0.9em; color: #444; }
 ul.files { columns: 3; font-size: 0.9em; }
 figure { margin: 1.2em 0; }
 figure img { max-width: 100%; height: auto; display: block; }
+figure.picture .pair { display: flex; flex-wrap: wrap; gap: 16px; align-items: flex-start; }
+figure.picture .pair > img, figure.picture .pair > picture { flex: 0 1 auto; max-width: 100%; }
+img.render { border: 1px solid #ddd; }
 figcaption { color: #444; font-size: 0.92em; margin-top: 0.4em; }
 figcaption .files { color: #888; white-space: nowrap; }
 pre { background: #f3f3f3; padding: 0.8em 1em; overflow-x: auto; font-size: 0.9em; }

@@ -1,11 +1,15 @@
 //! The simulated world's datasets for reading: trials and verdicts per object and
 //! configuration, and the demo's section that shows them.
+use std::path::Path;
+
+use tactus_experiments::pictures::{GraspPicture, Pictures};
 use tactus_experiments::world::{DatasetMix, WorldResults};
 use tactus_io::summary::Summary;
 use tactus_sim::collect::Protocol;
 
 use crate::error::ReportError;
 use crate::html::Report;
+use crate::plot::{Chart, HeatmapGrid, HeatmapPanel, render};
 use crate::table::{Cell, Table};
 
 /// The table of a dataset's mix: trials and verdicts per object and configuration.
@@ -38,8 +42,30 @@ pub fn mix_table(title: &str, s: &Summary) -> Result<Table, ReportError> {
     Ok(t)
 }
 
-/// The world's section of the demo report.
-pub fn section(report: &mut Report, r: &WorldResults) -> Result<(), ReportError> {
+/// The tactile frame of a picture as heat maps, one panel per pad, on the sensors' counts.
+pub fn tactile_grid(p: &GraspPicture) -> HeatmapGrid {
+    HeatmapGrid {
+        title: format!("{} trial {}: the pads' counts", p.object, p.trial.index),
+        value_label: "counts".into(),
+        value_range: None,
+        columns: Some(3),
+        panels: p
+            .tactile
+            .arrays
+            .iter()
+            .zip(&p.pads)
+            .map(|(a, name)| HeatmapPanel {
+                title: name.clone(),
+                rows: a.length(),
+                cols: a.width(),
+                values: a.cells().to_vec(),
+            })
+            .collect(),
+    }
+}
+
+/// The world's section of the demo report; pictures and heat maps are written into `out`.
+pub fn section(report: &mut Report, r: &WorldResults, out: &Path) -> Result<(), ReportError> {
     let s = report.section("The simulated world (papers 001 and 002)");
     s.paragraph(
         "A Schunk SDH-2-like hand with six DSA tactile pads grasps catalog objects on a table: \
@@ -51,6 +77,45 @@ pub fn section(report: &mut Report, r: &WorldResults) -> Result<(), ReportError>
         s.table(mix_table(&d.title, &d.summary)?);
         s.paragraph(d.collection.to_string());
         s.command(collect_command(d));
+    }
+    match &r.pictures {
+        Pictures::Drawn(pictures) => {
+            for p in pictures {
+                let grid = Chart::from(tactile_grid(p));
+                let chart = render(
+                    &grid,
+                    &out.join(format!("tactile_{}_{}", p.object, p.trial.index)),
+                )?;
+                s.picture(
+                    &p.image,
+                    Some(&chart),
+                    format!(
+                        "{}, trial {}: the hand closed, before the lift; the grasp was {} ({}). \
+                         Right: the frame the dataset holds for it (DSA counts).{}",
+                        p.object,
+                        p.trial.index,
+                        if p.verdict.is_stable() {
+                            "stable"
+                        } else {
+                            "not stable"
+                        },
+                        p.verdict.as_str(),
+                        if p.reproduced {
+                            ""
+                        } else {
+                            " The rerun drawn here ended otherwise than the recorded trial."
+                        }
+                    ),
+                );
+            }
+        }
+        Pictures::Missing { reason } => {
+            s.paragraph(format!(
+                "No pictures of the grasps: MuJoCo's offscreen renderer could not start here \
+                 ({reason}). It needs an OpenGL context through EGL; on a machine without a GPU, \
+                 Mesa's EGL driver (Debian: libegl-mesa0) provides a software one."
+            ));
+        }
     }
     Ok(())
 }

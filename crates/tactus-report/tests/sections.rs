@@ -243,9 +243,15 @@ fn the_world_section_tables_each_dataset() {
                 skipped: vec![],
             },
         }],
+        pictures: tactus_experiments::pictures::Pictures::Missing {
+            reason: "no EGL display".into(),
+        },
     };
     let mut report = Report::new("world");
-    tactus_report::world::section(&mut report, &results).unwrap();
+    tactus_report::world::section(&mut report, &results, dir.path()).unwrap();
+    // Without a renderer the section says why the pictures are missing.
+    let html = report.to_html(dir.path()).unwrap();
+    assert!(html.contains("no EGL display"), "{html}");
     let t: Vec<_> = report.sections()[0].tables().collect();
     assert_eq!(t.len(), 1);
     // A row per (object, configuration) and one for all.

@@ -6,6 +6,10 @@ use thiserror::Error;
 /// What can go wrong while building or running a simulated scene.
 #[derive(Debug, Error)]
 pub enum SimError {
+    /// MuJoCo's offscreen renderer could not draw (no OpenGL context: no EGL driver, no GPU and
+    /// no software rasteriser) or could not write the picture.
+    #[error("cannot render a picture of the simulation: {reason}")]
+    Render { reason: String },
     /// An object name the catalog does not hold.
     #[error("unknown object {name:?}; the catalog ({dir}) holds: {known}")]
     UnknownObject {

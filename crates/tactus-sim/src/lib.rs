@@ -10,6 +10,7 @@ pub mod hand_check;
 pub mod hands;
 pub mod mjcf;
 pub mod monitor;
+pub mod render;
 pub mod scene;
 pub mod sim_hand;
 pub mod tactile;

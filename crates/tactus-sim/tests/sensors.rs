@@ -169,3 +169,39 @@ fn a_grasp_is_recorded_from_the_last_sample_the_sensors_delivered() {
             .any(|a| a.cells().iter().any(|&c| c > 0.0))
     );
 }
+
+/// MuJoCo's offscreen renderer draws the grasp (EGL; Mesa's software rasteriser where there is
+/// no GPU). A machine without any OpenGL context gets a typed error, never a panic.
+#[test]
+fn the_closed_grasp_renders_to_a_picture() {
+    use tactus_sim::render::{Camera, View};
+    let (mut sim, hand, object) = sim("sdh", "mug");
+    let mut camera = match Camera::new(sim.scene(), 160, 120) {
+        Ok(c) => c,
+        Err(e) => {
+            assert!(matches!(e, tactus_sim::SimError::Render { .. }), "{e}");
+            eprintln!("no offscreen rendering here: {e}");
+            return;
+        }
+    };
+    let config = TrialConfig::default();
+    let id = TrialId { seed: 7, index: 0 };
+    let mut rng = id.rng();
+    let spec = exploration_spec(&mut rng, id, &hand, &object, &config).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("grasp.png");
+    let mut drawn = None;
+    run_trial_observed(&mut sim, &spec, &config, &mut rng, &mut |phase, sim| {
+        if phase == TrialPhase::Closed {
+            let o = sim.object_pose().unwrap().position();
+            let view = View::three_quarter([o.x, o.y, o.z], 0.6);
+            drawn = Some(camera.snapshot(sim, view, &path));
+        }
+    })
+    .unwrap();
+    drawn.expect("the observer ran").unwrap();
+    let png = std::fs::read(&path).unwrap();
+    assert_eq!(&png[1..4], b"PNG");
+    // Not a blank frame: the PNG of a drawn scene compresses far worse than a uniform one.
+    assert!(png.len() > 2000, "{} bytes", png.len());
+}
