@@ -81,9 +81,12 @@ pub fn grasp_pictures(
             let rerun =
                 run_trial_observed(&mut sim, &trial, &params.trial, &mut rng, &mut |p, s| {
                     if p == TrialPhase::Closed {
+                        // Between the palm and the object, far enough to show both whole.
+                        let palm = s.palm_pose().position();
                         let o = s.object_pose().map(|o| o.position());
                         shot = Some(o.and_then(|o| {
-                            let view = View::three_quarter([o.x, o.y, o.z], 0.55);
+                            let m = (palm + o) / 2.0;
+                            let view = View::three_quarter([m.x, m.y, m.z], 0.75);
                             camera.snapshot(s, view, &image)
                         }));
                     }
