@@ -1,6 +1,7 @@
 //! KLR model selection at paper 001's scale: the detergent bottle's 232 grasps, 36 tactile
 //! moments + 7 pose numbers + 1 approach angle, product kernel K_t K_g K_a, 10-fold stratified
-//! CV over 10 sigma_t x 6 c (600 Newton fits), and one fit alone.
+//! CV over 10 sigma_t x 6 c (600 Newton fits), and one fit alone; and one fit of 1000 grasps
+//! of the same shape (the size where the Newton matrix's factorisation dominates).
 //!
 //! `cargo bench -p tactus-learn --bench klr`
 use criterion::{Criterion, criterion_group, criterion_main};
@@ -13,15 +14,16 @@ use tactus_learn::rows::RowMatrix;
 use tactus_learn::validate::{Fold, binary_classes, grid_search, rng_stream, stratified_k_fold};
 
 const N: usize = 232;
+const N_LARGE: usize = 1000;
 const DIM: usize = 44;
 
 /// Standardised tactile moments, positions within a few cm, quaternions near two seed
 /// orientations, approach angles near 0 or 90 degrees; labels from a noisy nonlinear rule.
-fn dataset() -> (RowMatrix, Vec<bool>) {
+fn dataset(n: usize) -> (RowMatrix, Vec<bool>) {
     let mut rng = rng_stream(2024, 0);
-    let mut data = Vec::with_capacity(N * DIM);
-    let mut y = Vec::with_capacity(N);
-    for i in 0..N {
+    let mut data = Vec::with_capacity(n * DIM);
+    let mut y = Vec::with_capacity(n);
+    for i in 0..n {
         let t: Vec<f64> = (0..36).map(|_| rng.random_range(-1.7..1.7)).collect();
         let p: Vec<f64> = (0..3).map(|_| rng.random_range(-0.03..0.03)).collect();
         let seed = (i % 2) as f64;
@@ -35,7 +37,7 @@ fn dataset() -> (RowMatrix, Vec<bool>) {
         data.extend(q);
         data.push(a);
     }
-    (RowMatrix::new(N, DIM, data).unwrap(), y)
+    (RowMatrix::new(n, DIM, data).unwrap(), y)
 }
 
 fn kernel(sigma_t: f64) -> ProductKernel {
@@ -93,7 +95,7 @@ fn fold_fit(
 }
 
 fn bench(c: &mut Criterion) {
-    let (x, y) = dataset();
+    let (x, y) = dataset(N);
     let folds = stratified_k_fold(&binary_classes(&y), 10, 7, 0).unwrap();
     let points: Vec<Point> = (1..=10)
         .flat_map(|s| {
@@ -129,6 +131,15 @@ fn bench(c: &mut Criterion) {
     group.bench_function("gram_n209_dim44", |b| {
         b.iter(|| gram(&kernel(2.0), &train, &mut g).unwrap())
     });
+    let (xl, yl) = dataset(N_LARGE);
+    let mut gl = DMatrix::zeros(0, 0);
+    gram(&kernel(2.0), &xl, &mut gl).unwrap();
+    let mut wsl = KlrWorkspace::new(N_LARGE);
+    let iterations = klr.fit_gram(&gl, &yl, &mut wsl).unwrap().iterations;
+    group.bench_function(
+        format!("single_fit_n{N_LARGE}_{iterations}_newton_steps"),
+        |b| b.iter(|| klr.fit_gram(&gl, &yl, &mut wsl).unwrap()),
+    );
     group.finish();
 }
 

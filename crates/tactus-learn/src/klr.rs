@@ -26,7 +26,22 @@
 //! `O(n)` per trial point because `f` is linear in `a`. The iteration stops when half the
 //! squared Newton decrement (the predicted decrease) falls below `tolerance * (1 + |objective|)`;
 //! failing that within the budget is a [`LearnError::NoConvergence`], never a NaN.
-use nalgebra::{Cholesky, DMatrix, DVector};
+//!
+//! # Cost
+//! Each Newton step factorises the `n x n` matrix `B` (`n^3 / 3` multiply-adds): faer's blocked
+//! Cholesky, run on the calling thread (so results do not depend on a thread pool; parallel
+//! callers, such as cross-validation folds, each factorise their own matrix), into buffers kept
+//! in a [`KlrWorkspace`]. Before factorising, the iteration tests a bound that costs one product
+//! with `K`: in `a` the gradient is `S g` with `g = p - y + a` and the Hessian `S W S + S`, so
+//! the squared Newton decrement `g^T S^{1/2} (I + S^{1/2} W S^{1/2})^{-1} S^{1/2} g` is at most
+//! `g^T S g`. When half of that bound already meets the tolerance, the point is returned as it
+//! is; after a full step near the minimum (quadratic convergence) this saves the last
+//! factorisation, and a warm start at a minimum returns with no step at all. The stopping rule
+//! is only ever stricter than the decrement test, never looser.
+use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
+use faer::linalg::cholesky::llt;
+use faer::{Conj, MatMut, MatRef, Par};
+use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
 use crate::error::LearnError;
@@ -178,37 +193,42 @@ impl Klr {
                 ws.grad[i] = p - ws.y[i] + ws.a[i];
                 ws.b[i] = w * ws.f[i] + (ws.y[i] - p);
             }
+            let threshold = self.params.tolerance * (1.0 + objective.abs());
+            // In `a`, the gradient is S g (g = p - y + a) and the Hessian S W S + S, so the
+            // squared Newton decrement g^T S^{1/2} (I + S^{1/2} W S^{1/2})^{-1} S^{1/2} g is at
+            // most g^T S g: when that bound already meets the tolerance (the usual case after a
+            // full Newton step near the minimum), stop without factorising.
+            ws.tmp.gemv(s, gram, &ws.grad, 0.0);
+            let bound = ws.grad.dot(&ws.tmp);
+            if (0.0..=2.0 * threshold).contains(&bound) {
+                return Ok(self.solution(ws, objective, iteration - 1, bound));
+            }
             // tmp = W^{1/2} S b.
             ws.tmp.gemv(s, gram, &ws.b, 0.0);
             ws.tmp.component_mul_assign(&ws.sw);
-            // B = I + W^{1/2} S W^{1/2}, lower triangle (all Cholesky reads).
+            // B = I + W^{1/2} S W^{1/2}, lower triangle (all the factorisation reads).
+            let (bdata, gdata, sw) = (ws.bmat.as_mut_slice(), gram.as_slice(), ws.sw.as_slice());
             for j in 0..n {
+                let swj = s * sw[j];
+                let (bcol, gcol) = (&mut bdata[j * n..(j + 1) * n], &gdata[j * n..(j + 1) * n]);
                 for i in j..n {
-                    ws.bmat[(i, j)] = s * ws.sw[i] * gram[(i, j)] * ws.sw[j];
+                    bcol[i] = sw[i] * gcol[i] * swj;
                 }
-                ws.bmat[(j, j)] += 1.0;
+                bcol[j] += 1.0;
             }
-            let chol =
-                Cholesky::new_unchecked(std::mem::replace(&mut ws.bmat, DMatrix::zeros(0, 0)));
-            let l = chol.l_dirty();
-            let factor_ok = (0..n).all(|i| l[(i, i)].is_finite() && l[(i, i)] > 0.0);
-            if factor_ok {
-                chol.solve_mut(&mut ws.tmp);
-            }
-            ws.bmat = chol.unpack_dirty();
-            if !factor_ok {
+            if !factor_lower_in_place(&mut ws.bmat, &mut ws.factor_scratch) {
                 return Err(LearnError::NotPositiveDefinite {
                     what: "KLR Newton matrix I + W^1/2 K W^1/2 / (2c) (is the kernel positive semi-definite?)".into(),
                     max_jitter: 0.0,
                 });
             }
+            solve_lower_factored(&ws.bmat, ws.tmp.as_mut_slice(), &mut ws.factor_scratch);
             // a_new = b - W^{1/2} B^{-1} W^{1/2} S b; the step in a and in f = S a.
             for i in 0..n {
                 ws.da[i] = ws.b[i] - ws.sw[i] * ws.tmp[i] - ws.a[i];
             }
             ws.df.gemv(s, gram, &ws.da, 0.0);
             let decrement2 = -ws.grad.dot(&ws.df);
-            let threshold = self.params.tolerance * (1.0 + objective.abs());
             // Backtracking line search along (da, df).
             let mut t = 1.0;
             let mut accepted = None;
@@ -347,6 +367,7 @@ pub struct KlrWorkspace {
     a_trial: DVector<f64>,
     f_trial: DVector<f64>,
     bmat: DMatrix<f64>,
+    factor_scratch: FactorScratch,
 }
 
 impl KlrWorkspace {
@@ -369,6 +390,7 @@ impl KlrWorkspace {
             a_trial: v(),
             f_trial: v(),
             bmat: DMatrix::zeros(n, n),
+            factor_scratch: FactorScratch::new(n),
         }
     }
 
@@ -377,6 +399,72 @@ impl KlrWorkspace {
             *self = Self::new(n);
         }
     }
+}
+
+/// Scratch memory of the Cholesky factorisation and solve of an `n x n` matrix, allocated once.
+struct FactorScratch {
+    n: usize,
+    buffer: MemBuffer,
+}
+
+impl FactorScratch {
+    fn new(n: usize) -> Self {
+        let req = StackReq::any_of(&[
+            llt::factor::cholesky_in_place_scratch::<f64>(n, Par::Seq, Default::default()),
+            llt::solve::solve_in_place_scratch::<f64>(n, 1, Par::Seq),
+        ]);
+        Self {
+            n,
+            buffer: MemBuffer::new(req),
+        }
+    }
+}
+
+impl Clone for FactorScratch {
+    fn clone(&self) -> Self {
+        Self::new(self.n)
+    }
+}
+
+impl std::fmt::Debug for FactorScratch {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "FactorScratch({})", self.n)
+    }
+}
+
+/// Overwrites the lower triangle of the symmetric `a` with its Cholesky factor `L` (faer's
+/// blocked factorisation, on this thread only, so the result does not depend on the thread
+/// pool); false when a pivot is not positive and finite. The strict upper triangle is left
+/// untouched and never read.
+fn factor_lower_in_place(a: &mut DMatrix<f64>, scratch: &mut FactorScratch) -> bool {
+    let n = a.nrows();
+    let m = MatMut::from_column_major_slice_mut(a.as_mut_slice(), n, n);
+    let ok = llt::factor::cholesky_in_place(
+        m,
+        Default::default(),
+        Par::Seq,
+        MemStack::new(&mut scratch.buffer),
+        Default::default(),
+    )
+    .is_ok();
+    ok && (0..n).all(|i| {
+        let d = a[(i, i)];
+        d.is_finite() && d > 0.0
+    })
+}
+
+/// Overwrites `b` with `(L L^T)^{-1} b` for the factor of [`factor_lower_in_place`].
+fn solve_lower_factored(l: &DMatrix<f64>, b: &mut [f64], scratch: &mut FactorScratch) {
+    let n = l.nrows();
+    let lref = MatRef::from_column_major_slice(l.as_slice(), n, n);
+    let rhs = MatMut::from_column_major_slice_mut(b, n, 1);
+    llt::solve::solve_in_place_with_conj(
+        lref,
+        Conj::No,
+        rhs,
+        Par::Seq,
+        MemStack::new(&mut scratch.buffer),
+    );
 }
 
 /// The minimiser of Eq. 4 for one Gram matrix.
@@ -390,7 +478,9 @@ pub struct KlrSolution {
     pub objective: f64,
     /// Newton iterations used.
     pub iterations: usize,
-    /// Squared Newton decrement of the last step (twice the predicted decrease).
+    /// Squared Newton decrement of the last step taken (twice its predicted decrease), or, when
+    /// the iteration stopped on it, the upper bound `g^T S g` of the decrement at the returned
+    /// point (see the module doc).
     pub newton_decrement2: f64,
 }
 
@@ -707,6 +797,56 @@ mod tests {
             warm_iters < cold_iters,
             "warm {warm_iters} vs cold {cold_iters}"
         );
+    }
+
+    #[test]
+    fn a_warm_start_at_the_minimum_takes_no_step() {
+        let (x, y) = toy(40);
+        let k = ProductKernel::gaussian(2, 0.9).unwrap();
+        let mut g = DMatrix::zeros(0, 0);
+        gram(&k, &x, &mut g).unwrap();
+        let klr = Klr::new(KlrParams {
+            c: 0.02,
+            ..KlrParams::default()
+        })
+        .unwrap();
+        let mut ws = KlrWorkspace::new(40);
+        let cold = klr.fit_gram(&g, &y, &mut ws).unwrap();
+        assert!(cold.iterations >= 3, "{}", cold.iterations);
+        let again = klr.fit_gram_warm(&g, &y, &mut ws).unwrap();
+        assert_eq!(again.iterations, 0);
+        assert_eq!(again.f, cold.f);
+        // The reported bound meets the tolerance and bounds the true decrement of one more step.
+        assert!(0.5 * again.newton_decrement2 <= 1e-14 * (1.0 + again.objective.abs()));
+    }
+
+    #[test]
+    fn the_factorisation_matches_a_plain_cholesky_and_refuses_indefinite_matrices() {
+        let n = 300;
+        let a = DMatrix::from_fn(n, n, |i, j| {
+            let d = (i as f64 - j as f64) / 40.0;
+            (-d * d).exp() + if i == j { 0.5 } else { 0.0 }
+        });
+        let mut l = a.clone();
+        let mut scratch = FactorScratch::new(n);
+        assert!(factor_lower_in_place(&mut l, &mut scratch));
+        let reference = a.clone().cholesky().unwrap();
+        let rl = reference.l();
+        for j in 0..n {
+            for i in j..n {
+                assert!((l[(i, j)] - rl[(i, j)]).abs() < 1e-12, "({i}, {j})");
+            }
+        }
+        let b = DVector::from_fn(n, |i, _| (i as f64 * 0.1).sin());
+        let mut x = b.clone();
+        solve_lower_factored(&l, x.as_mut_slice(), &mut scratch);
+        assert!((&a * &x - &b).amax() < 1e-10);
+        let mut bad = a.clone();
+        bad[(7, 7)] = -1.0;
+        assert!(!factor_lower_in_place(&mut bad, &mut scratch));
+        let mut nan = a;
+        nan[(9, 3)] = f64::NAN;
+        assert!(!factor_lower_in_place(&mut nan, &mut scratch));
     }
 
     #[test]
