@@ -8,7 +8,7 @@ use clap::{Args as ClapArgs, Subcommand, ValueEnum};
 use tactus_experiments::stability::source::{self, Source};
 use tactus_grasp::stability::{
     GridPoint, MODEL_KIND, MODEL_SCHEMA_VERSION, StabilityCv, StabilityModel, StabilityParams,
-    Variant, baselines, cross_validate_in, folds_for, train,
+    Variant, baselines, cross_validate_in, folds_for, nested_cross_validate, train,
 };
 use tactus_io::model::{load_json, save_json};
 
@@ -21,6 +21,12 @@ pub enum Command {
     Cv {
         #[command(flatten)]
         data: DataArgs,
+        /// Also run nested cross-validation: the grid search inside each outer fold, on its
+        /// training part only, printed as "nested accuracy" beside the best grid point's
+        /// accuracy (paper 001's figure, which picks the point on the test folds themselves).
+        /// Costs the grid search once per outer fold.
+        #[arg(long)]
+        nested: bool,
     },
     /// Train a model on all of the data and save it as JSON. The grid point is the best of
     /// cross-validation unless --sigma-t and --c are given.
@@ -80,8 +86,9 @@ impl From<VariantArg> for Variant {
 /// What to learn from, and how.
 #[derive(Debug, ClapArgs)]
 pub struct DataArgs {
-    /// Grasp dataset (Parquet, from `tactus sim collect`) or a numeric CSV table (by the .csv
-    /// extension; then --label and --features or --feature-prefix are required).
+    /// Grasp dataset (Parquet, from `tactus sim collect`) or a table: a CSV file (by the .csv
+    /// extension), or any Parquet table of flat columns when --label is given; a table needs
+    /// --label and --features or --feature-prefix.
     #[arg(long)]
     data: PathBuf,
     /// Grasp dataset: the object to model (needed when the file holds several).
@@ -119,7 +126,7 @@ pub struct DataArgs {
 
 impl DataArgs {
     fn source(&self) -> Result<Source> {
-        if source::is_csv(&self.data) {
+        if source::is_csv(&self.data) || self.label.is_some() {
             let Some(label) = self.label.clone() else {
                 bail!(
                     "{} is a CSV table: name its label column with --label",
@@ -128,8 +135,8 @@ impl DataArgs {
             };
             if self.features.is_empty() && self.feature_prefix.is_empty() {
                 bail!(
-                    "{} is a CSV table: name its feature columns with --features a,b,c or \
-                     --feature-prefix",
+                    "{} is read as a table (CSV, or Parquet with --label): name its feature \
+                     columns with --features a,b,c or --feature-prefix",
                     self.data.display()
                 );
             }
@@ -148,8 +155,8 @@ impl DataArgs {
                 || self.group.is_some()
             {
                 bail!(
-                    "--label, --features, --feature-prefix and --group are for CSV tables; {} is \
-                     read as a grasp dataset",
+                    "--features, --feature-prefix and --group are for tables (a CSV file, or a \
+                     Parquet table with --label); {} is read as a grasp dataset",
                     self.data.display()
                 );
             }
@@ -172,11 +179,15 @@ impl DataArgs {
 
 pub fn run(command: Command) -> Result<()> {
     match command {
-        Command::Cv { data } => {
+        Command::Cv { data, nested } => {
             let params = data.params()?;
             let set = source::load(&data.source()?, &params)?;
-            let cv = cv(&set, &params)?;
+            let folds = folds_for(&set, &params)?;
+            let cv = cv_in(&set, &folds, &params)?;
             print!("{}", grid_matrix(&cv));
+            if nested {
+                print!("{}", nested_cross_validate(&set, &folds, &params)?);
+            }
         }
         Command::Train {
             data,
@@ -246,11 +257,19 @@ fn default_out(data: &Path) -> PathBuf {
 
 /// KLR's grid search and the baselines in the same folds, both printed.
 fn cv(set: &tactus_grasp::stability::Dataset, params: &StabilityParams) -> Result<StabilityCv> {
-    let folds = folds_for(set, params)?;
-    let cv = cross_validate_in(set, &folds, params)?;
+    cv_in(set, &folds_for(set, params)?, params)
+}
+
+/// [`cv`] in given folds.
+fn cv_in(
+    set: &tactus_grasp::stability::Dataset,
+    folds: &[tactus_learn::validate::Fold],
+    params: &StabilityParams,
+) -> Result<StabilityCv> {
+    let cv = cross_validate_in(set, folds, params)?;
     print!("{cv}");
     println!("  baselines in the same folds:");
-    print!("{}", baselines(set, &folds, params)?);
+    print!("{}", baselines(set, folds, params)?);
     Ok(cv)
 }
 

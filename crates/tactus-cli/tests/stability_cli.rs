@@ -121,7 +121,7 @@ fn csv_cross_validate_train_predict() {
     ]);
     let (_, err) = text(&o);
     assert!(!o.status.success() && err.contains("cell_1"), "{err}");
-    // A table model given a grasp dataset.
+    // A table model given a Parquet file reads it as a table: a missing file is named.
     let g = tactus(&[
         "stability",
         "predict",
@@ -132,7 +132,7 @@ fn csv_cross_validate_train_predict() {
     ]);
     let (_, err) = text(&g);
     assert!(
-        !g.status.success() && err.contains("reads the table columns"),
+        !g.status.success() && err.contains("grasps.parquet"),
         "{err}"
     );
 }
@@ -173,4 +173,111 @@ fn bad_input_is_a_clear_error() {
         assert!(err.contains(needle), "{extra:?}: {err}");
         assert!(!err.contains("panicked"), "{err}");
     }
+}
+
+/// A table as users bring them: an object name, a text label, a free-text note and an unused
+/// numeric column beside the features.
+fn write_mixed_table(path: &Path, n: usize) {
+    let mut s = String::from("object,trial,e_0,e_1,pose_x,verdict,note,temperature\n");
+    for i in 0..n {
+        let a = (i as f64 * 0.77).sin() * 1.5;
+        let b = (i as f64 * 1.31).cos() * 1.5;
+        let x = (i as f64 * 0.29).sin() * 0.02;
+        let verdict = if a * a + b * b < 1.2 {
+            "held"
+        } else {
+            "dropped"
+        };
+        let object = ["mug", "box", "can", "ball"][i % 4];
+        s.push_str(&format!(
+            "{object},{i},{a},{b},{x},{verdict},run {i} ok,{}\n",
+            20 + i % 5
+        ));
+    }
+    std::fs::write(path, s).unwrap();
+}
+
+#[test]
+fn mixed_table_grouped_and_nested() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("mixed.csv");
+    write_mixed_table(&data, 64);
+    let cfg = dir.path().join("grid.toml");
+    std::fs::write(&cfg, "sigma_t = [0.5, 2.0]\nc = [1.0, 0.01]\nfolds = 4\n").unwrap();
+    let base = [
+        "stability",
+        "cv",
+        "--data",
+        data.to_str().unwrap(),
+        "--label",
+        "verdict",
+        "--stable-value",
+        "held",
+        "--feature-prefix",
+        "e_,pose_",
+        "--config",
+        cfg.to_str().unwrap(),
+    ];
+    // Stratified outer folds, nested.
+    let mut args = base.to_vec();
+    args.push("--nested");
+    let cv = tactus(&args);
+    let (out, err) = text(&cv);
+    assert!(cv.status.success(), "{err}");
+    assert!(out.contains("4-fold stratified CV"), "{out}");
+    let best = out.lines().find(|l| l.contains("  best ")).expect(&out);
+    let nested = out
+        .lines()
+        .find(|l| l.contains("nested accuracy"))
+        .expect(&out);
+    assert!(
+        best.contains("accuracy") && nested.contains("optimistic"),
+        "{out}"
+    );
+    assert!(
+        nested.contains("4 outer folds") && nested.contains("(4 inner"),
+        "{nested}"
+    );
+    let pct = |line: &str, after: &str| -> f64 {
+        let rest = &line[line.find(after).expect(line) + after.len()..];
+        let num: String = rest
+            .trim_start()
+            .chars()
+            .take_while(|c| c.is_ascii_digit() || *c == '.')
+            .collect();
+        num.parse().expect(line)
+    };
+    let nested_acc = pct(nested, "nested accuracy");
+    assert!(nested_acc > 60.0 && nested_acc <= 100.0, "{nested}");
+    // Without --nested there is no nested line; the same seed gives the same figures.
+    let plain = tactus(&base);
+    let (plain_out, _) = text(&plain);
+    assert!(plain.status.success() && !plain_out.contains("nested accuracy"));
+    assert!(plain_out.contains(best), "{plain_out}");
+    // Grouped by object, nested: the outer folds hold whole objects out, and so do the inner
+    // ones (three objects left to train on in each outer fold).
+    let mut args = base.to_vec();
+    args.extend(["--group", "object", "--nested"]);
+    let g = tactus(&args);
+    let (gout, gerr) = text(&g);
+    assert!(g.status.success(), "{gerr}");
+    assert!(gout.contains("grouped (whole groups held out)"), "{gout}");
+    let gn = gout
+        .lines()
+        .find(|l| l.contains("nested accuracy"))
+        .expect(&gout);
+    assert!(
+        gn.contains("4 outer grouped folds") && gn.contains("(3 inner"),
+        "{gn}"
+    );
+    // A label value outside the two is refused, naming the column.
+    let bad = dir.path().join("bad.csv");
+    let mut s = std::fs::read_to_string(&data).unwrap();
+    s = s.replacen("held", "hold", 1);
+    std::fs::write(&bad, s).unwrap();
+    let mut args = base.to_vec();
+    args[3] = bad.to_str().unwrap();
+    let b = tactus(&args);
+    let (_, berr) = text(&b);
+    assert!(!b.status.success() && berr.contains("verdict"), "{berr}");
 }

@@ -18,9 +18,9 @@ use tactus_learn::knn::{Knn, KnnParams, MajorityClass, Weighting};
 use tactus_learn::logistic::{LogisticParams, LogisticRegression};
 use tactus_learn::rows::RowMatrix;
 use tactus_learn::validate::{
-    CurvePoint, CvScore, Fold, GridSearch, LearningCurveParams, ReliabilityBin, binary_classes,
-    expected_calibration_error, grid_search, grid_search_with_predictions, group_k_fold,
-    learning_curve as cv_learning_curve, reliability_bins, stratified_k_fold,
+    BinaryMetrics, CurvePoint, CvScore, Fold, GridSearch, LearningCurveParams, ReliabilityBin,
+    binary_classes, expected_calibration_error, grid_search, grid_search_with_predictions,
+    group_k_fold, learning_curve as cv_learning_curve, reliability_bins, stratified_k_fold,
 };
 
 use crate::error::GraspError;
@@ -714,6 +714,154 @@ pub fn cross_validate_observed(
     })
 }
 
+/// Nested cross-validation of the whole model selection: in each outer fold, the grid search
+/// runs on the outer-training part alone (its own inner folds), the model is trained there at
+/// the point it picks, and the outer test part is scored. The pooled outer accuracy estimates
+/// what selection plus training achieves on unseen data; the best grid point's accuracy of
+/// [`StabilityCv`] (paper 001's figure) is the maximum over the grid of estimates made on the
+/// same folds, so it is optimistic.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct NestedCv {
+    /// Outer folds, and the inner folds of each outer-training part (fewer than
+    /// [`StabilityParams::folds`] when grouped and the part holds fewer groups).
+    pub outer_folds: usize,
+    pub inner_folds: Vec<usize>,
+    pub grouped: bool,
+    /// The grid point each outer fold's selection picked.
+    pub chosen: Vec<GridPoint>,
+    /// Metrics of the pooled outer-test probabilities.
+    pub pooled: BinaryMetrics,
+    /// The outer-test probabilities, by sample.
+    pub probabilities: Vec<f64>,
+}
+
+impl Dataset {
+    /// The samples at `idx`, in that order (groups renumbered in order of appearance).
+    pub fn subset(&self, idx: &[usize]) -> Result<Self, GraspError> {
+        let groups = self.groups.as_ref().map(|g| {
+            let mut seen: Vec<usize> = Vec::new();
+            idx.iter()
+                .map(|&i| {
+                    seen.iter().position(|&s| s == g[i]).unwrap_or_else(|| {
+                        seen.push(g[i]);
+                        seen.len() - 1
+                    })
+                })
+                .collect()
+        });
+        Ok(Self {
+            layout: self.layout.clone(),
+            x: self.x.select_rows(idx)?,
+            y: labels_at(&self.y, idx),
+            name: self.name.clone(),
+            variant: self.variant,
+            spikes_left_out: self.spikes_left_out,
+            groups,
+        })
+    }
+}
+
+/// [`NestedCv`] in the outer `folds` (those of [`folds_for`], so the outer test sets are the
+/// ones the best-grid-point figure is computed on). Inner folds use stream `1 + k` of
+/// `params.seed` for outer fold `k`; grouped data get grouped inner folds, as many as
+/// `params.folds` or the number of groups in the outer-training part if smaller (at least 2).
+pub fn nested_cross_validate(
+    data: &Dataset,
+    folds: &[Fold],
+    params: &StabilityParams,
+) -> Result<NestedCv, GraspError> {
+    data.check_trainable(2)?;
+    let n = data.y.len();
+    let mut probabilities = vec![f64::NAN; n];
+    let mut chosen = Vec::with_capacity(folds.len());
+    let mut inner_folds = Vec::with_capacity(folds.len());
+    for (k, fold) in folds.iter().enumerate() {
+        let train_part = data.subset(&fold.train)?;
+        let test_part = data.subset(&fold.test)?;
+        let stream = 1 + k as u64;
+        let inner = match &train_part.groups {
+            Some(groups) => {
+                let n_groups = groups.iter().max().map_or(0, |m| m + 1);
+                let k_inner = params.folds.min(n_groups);
+                if k_inner < 2 {
+                    return Err(GraspError::Dataset(format!(
+                        "{}: outer fold {} leaves {n_groups} group(s) for training; nested \
+                         cross-validation needs at least 2",
+                        data.name,
+                        k + 1
+                    )));
+                }
+                group_k_fold(groups, k_inner, params.seed, stream)?
+            }
+            None => {
+                train_part.check_trainable(params.folds)?;
+                stratified_k_fold(
+                    &binary_classes(&train_part.y),
+                    params.folds,
+                    params.seed,
+                    stream,
+                )?
+            }
+        };
+        inner_folds.push(inner.len());
+        let cv = cross_validate_in(&train_part, &inner, params)?;
+        let point = *cv.best().0;
+        let model = train(&train_part, &point, params)?;
+        let p = model.predict_dataset(&test_part)?;
+        for (&i, v) in fold.test.iter().zip(p) {
+            probabilities[i] = v;
+        }
+        chosen.push(point);
+    }
+    if let Some(i) = probabilities.iter().position(|p| p.is_nan()) {
+        return Err(GraspError::Dataset(format!(
+            "{}: sample {i} is in no outer test fold",
+            data.name
+        )));
+    }
+    Ok(NestedCv {
+        outer_folds: folds.len(),
+        inner_folds,
+        grouped: data.groups.is_some(),
+        chosen,
+        pooled: BinaryMetrics::compute(&probabilities, &data.y)?,
+        probabilities,
+    })
+}
+
+impl fmt::Display for NestedCv {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let (lo, hi) = (
+            self.inner_folds.iter().min().copied().unwrap_or(0),
+            self.inner_folds.iter().max().copied().unwrap_or(0),
+        );
+        let inner = if lo == hi {
+            format!("{lo}")
+        } else {
+            format!("{lo}-{hi}")
+        };
+        writeln!(
+            f,
+            "  nested accuracy {:.1}% (balanced {:.1}%, log loss {:.3}): the grid search \
+             repeated inside each of the {} outer{} folds on its training part ({inner} inner \
+             folds), the picked point trained there and scored on the outer test part; the \
+             best-grid-point accuracy above picks the point on the test folds themselves, so \
+             it is the optimistic one",
+            100.0 * self.pooled.accuracy,
+            100.0 * self.pooled.balanced_accuracy,
+            self.pooled.log_loss,
+            self.outer_folds,
+            if self.grouped { " grouped" } else { "" }
+        )?;
+        let picks: Vec<String> = self.chosen.iter().map(|p| p.to_string()).collect();
+        writeln!(
+            f,
+            "  points picked by the outer folds: {}",
+            picks.join("; ")
+        )
+    }
+}
+
 /// Baselines scored in the same folds as KLR (beyond paper 001).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct BaselineReport {
@@ -1322,6 +1470,86 @@ mod tests {
         bad[4][2] = 0.5;
         let e = Dataset::from_table("mine.csv", &columns, &bad, "label", &feats).unwrap_err();
         assert!(e.to_string().contains("row 5"), "{e}");
+    }
+
+    fn table(n: usize) -> Dataset {
+        let columns: Vec<String> = ["a", "b", "label"].iter().map(|s| s.to_string()).collect();
+        let rows: Vec<Vec<f64>> = (0..n)
+            .map(|i| {
+                let a = (i as f64 * 0.7).sin();
+                let b = (i as f64 * 1.3).cos();
+                vec![a, b, f64::from(u8::from(a * b > 0.1 * a))]
+            })
+            .collect();
+        let feats = vec!["a".to_string(), "b".to_string()];
+        Dataset::from_table("mine.csv", &columns, &rows, "label", &feats).unwrap()
+    }
+
+    #[test]
+    fn nested_cv_with_one_grid_point_is_plain_cv_and_selects_inside_the_outer_training_part() {
+        let d = table(60);
+        // One point: nothing to select, so each outer fold trains that point on its training
+        // part, exactly as plain CV does: the probabilities must agree.
+        let one = StabilityParams {
+            sigma_t: vec![1.5],
+            c: vec![0.1],
+            ..small_params()
+        };
+        let folds = folds_for(&d, &one).unwrap();
+        let plain = cross_validate_in(&d, &folds, &one).unwrap();
+        let nested = nested_cross_validate(&d, &folds, &one).unwrap();
+        for (a, b) in nested.probabilities.iter().zip(&plain.best_probabilities) {
+            assert!((a - b).abs() < 1e-8, "{a} vs {b}");
+        }
+        assert_eq!(nested.pooled, plain.best().1.pooled.clone());
+        // A real grid: every outer fold picks a point of the grid from its own inner search,
+        // which is the plain search of the outer-training part.
+        let p = small_params();
+        let nested = nested_cross_validate(&d, &folds, &p).unwrap();
+        assert_eq!((nested.outer_folds, nested.inner_folds.len()), (5, 5));
+        assert!(nested.inner_folds.iter().all(|&k| k == p.folds));
+        for (k, fold) in folds.iter().enumerate() {
+            let part = d.subset(&fold.train).unwrap();
+            let inner =
+                stratified_k_fold(&binary_classes(&part.y), p.folds, p.seed, 1 + k as u64).unwrap();
+            let cv = cross_validate_in(&part, &inner, &p).unwrap();
+            assert_eq!(nested.chosen[k], *cv.best().0);
+        }
+        assert!(nested.pooled.accuracy > 0.6, "{nested}");
+        assert_eq!(nested, nested_cross_validate(&d, &folds, &p).unwrap());
+        let text = nested.to_string();
+        assert!(
+            text.contains("nested accuracy") && text.contains("optimistic"),
+            "{text}"
+        );
+    }
+
+    #[test]
+    fn nested_cv_holds_groups_out_in_both_loops() {
+        let names: Vec<String> = (0..60).map(|i| format!("object{}", i % 6)).collect();
+        let d = table(60).with_groups(&names).unwrap();
+        let p = small_params();
+        let folds = folds_for(&d, &p).unwrap();
+        let nested = nested_cross_validate(&d, &folds, &p).unwrap();
+        assert!(nested.grouped);
+        // Five outer folds over six groups leave four or five groups to train on: the inner
+        // search has as many folds as groups there (at most `folds`).
+        for (fold, &k) in folds.iter().zip(&nested.inner_folds) {
+            let part = d.subset(&fold.train).unwrap();
+            let groups = part.groups.as_ref().unwrap();
+            let n_groups = groups.iter().max().unwrap() + 1;
+            assert_eq!(k, n_groups.min(p.folds));
+        }
+        // Two groups cannot make an inner search once one is held out.
+        let two: Vec<String> = (0..60).map(|i| format!("o{}", i % 2)).collect();
+        let d2 = table(60).with_groups(&two).unwrap();
+        let p2 = StabilityParams {
+            folds: 2,
+            ..small_params()
+        };
+        let f2 = folds_for(&d2, &p2).unwrap();
+        let e = nested_cross_validate(&d2, &f2, &p2).unwrap_err();
+        assert!(e.to_string().contains("needs at least 2"), "{e}");
     }
 
     #[test]

@@ -90,6 +90,85 @@ pub fn read_table(path: &Path) -> Result<Table, IoError> {
     parse(path, file)
 }
 
+/// Reads a Parquet file of flat columns as a [`Table`], so a user's table may come as Parquet
+/// as well as CSV: numbers (floating point, signed and unsigned integers) and booleans (`1` /
+/// `0`) become values, strings stay text (a label or group column), a null becomes an empty
+/// field (refused, as in a CSV file, only where the column is used), and a column of any other
+/// type (a list, a struct) reads as text naming its type. A line in the errors of the table
+/// counts as in the same table written as CSV: the header is line 1, row `r` (from 1) line
+/// `r + 1`.
+pub fn read_parquet_table(path: &Path) -> Result<Table, IoError> {
+    use arrow_array::cast::AsArray;
+    use arrow_array::types::{
+        Float32Type, Float64Type, Int8Type, Int16Type, Int32Type, Int64Type, UInt8Type, UInt16Type,
+        UInt32Type, UInt64Type,
+    };
+    use arrow_array::{Array, ArrayRef};
+    use arrow_schema::DataType;
+    use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
+
+    let format_error = |reason: String| IoError::Format {
+        path: path.into(),
+        format: "Parquet",
+        reason,
+    };
+    let file = File::open(path).map_err(|e| IoError::io(path, e))?;
+    let builder =
+        ParquetRecordBatchReaderBuilder::try_new(file).map_err(|e| format_error(e.to_string()))?;
+    let header: Vec<String> = builder
+        .schema()
+        .fields()
+        .iter()
+        .map(|f| f.name().clone())
+        .collect();
+    let reader = builder.build().map_err(|e| format_error(e.to_string()))?;
+    fn text(col: &ArrayRef, i: usize) -> String {
+        if col.is_null(i) {
+            return String::new();
+        }
+        match col.data_type() {
+            DataType::Float64 => col.as_primitive::<Float64Type>().value(i).to_string(),
+            DataType::Float32 => f64::from(col.as_primitive::<Float32Type>().value(i)).to_string(),
+            DataType::Int64 => col.as_primitive::<Int64Type>().value(i).to_string(),
+            DataType::Int32 => col.as_primitive::<Int32Type>().value(i).to_string(),
+            DataType::Int16 => col.as_primitive::<Int16Type>().value(i).to_string(),
+            DataType::Int8 => col.as_primitive::<Int8Type>().value(i).to_string(),
+            DataType::UInt64 => col.as_primitive::<UInt64Type>().value(i).to_string(),
+            DataType::UInt32 => col.as_primitive::<UInt32Type>().value(i).to_string(),
+            DataType::UInt16 => col.as_primitive::<UInt16Type>().value(i).to_string(),
+            DataType::UInt8 => col.as_primitive::<UInt8Type>().value(i).to_string(),
+            DataType::Boolean => u8::from(col.as_boolean().value(i)).to_string(),
+            DataType::Utf8 => col.as_string::<i32>().value(i).to_string(),
+            DataType::LargeUtf8 => col.as_string::<i64>().value(i).to_string(),
+            DataType::Utf8View => col.as_string_view().value(i).to_string(),
+            other => format!("<{other}>"),
+        }
+    }
+    let mut rows: Vec<Vec<String>> = Vec::new();
+    for batch in reader {
+        let batch = batch.map_err(|e| format_error(e.to_string()))?;
+        for i in 0..batch.num_rows() {
+            rows.push(batch.columns().iter().map(|c| text(c, i)).collect());
+        }
+    }
+    // The CSV reader's checks and conversions, on the same table written as CSV.
+    let csv_text = to_string(&header, rows.iter())?;
+    parse(path, csv_text.as_bytes())
+}
+
+/// Reads a table from a CSV file, or from a Parquet file by its extension
+/// ([`read_parquet_table`]).
+pub fn read_any_table(path: &Path) -> Result<Table, IoError> {
+    if path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("parquet"))
+    {
+        read_parquet_table(path)
+    } else {
+        read_table(path)
+    }
+}
+
 /// Parses CSV text from any reader; `path` names it in errors.
 pub fn parse<R: Read>(path: &Path, reader: R) -> Result<Table, IoError> {
     let mut rdr = ::csv::ReaderBuilder::new()
@@ -307,5 +386,55 @@ mod tests {
         assert!(matches!(p("a,\n1,2\n"), Err(IoError::Format { .. })));
         let missing = read_table(Path::new("/nonexistent/tactus.csv")).unwrap_err();
         assert!(matches!(missing, IoError::Io { .. }));
+    }
+}
+
+#[cfg(test)]
+mod parquet_tests {
+    use std::sync::Arc;
+
+    use arrow_array::{
+        ArrayRef, BooleanArray, Float32Array, Float64Array, Int32Array, RecordBatch, StringArray,
+    };
+    use parquet::arrow::ArrowWriter;
+
+    use super::*;
+
+    #[test]
+    fn a_parquet_table_reads_as_the_same_table_in_csv() {
+        let path =
+            std::env::temp_dir().join(format!("tactus_table_{}.parquet", std::process::id()));
+        let cols: Vec<(&str, ArrayRef)> = vec![
+            ("x", Arc::new(Float64Array::from(vec![0.1, -2.5, 1e-300]))),
+            ("y", Arc::new(Float32Array::from(vec![0.5f32, 1.25, -3.0]))),
+            ("n", Arc::new(Int32Array::from(vec![3, -4, 5]))),
+            ("ok", Arc::new(BooleanArray::from(vec![true, false, true]))),
+            (
+                "object",
+                Arc::new(StringArray::from(vec![
+                    Some("mug, blue"),
+                    None,
+                    Some("box"),
+                ])),
+            ),
+        ];
+        let batch = RecordBatch::try_from_iter(cols).unwrap();
+        let file = File::create(&path).unwrap();
+        let mut w = ArrowWriter::try_new(file, batch.schema(), None).unwrap();
+        w.write(&batch).unwrap();
+        w.close().unwrap();
+        let t = read_any_table(&path).unwrap();
+        std::fs::remove_file(&path).unwrap();
+        assert_eq!(t.columns(), ["x", "y", "n", "ok", "object"]);
+        assert_eq!(t.rows()[0][..4], [0.1, 0.5, 3.0, 1.0]);
+        assert_eq!(t.rows()[2][..4], [1e-300, -3.0, 5.0, 1.0]);
+        assert_eq!(t.rows()[1][3], 0.0);
+        assert_eq!(t.fields()[0][4], "mug, blue");
+        // Numeric columns are usable, the text column and its null are refused by name and line.
+        assert!(t.numeric_index("n").is_ok());
+        let e = t.numeric_index("object").unwrap_err().to_string();
+        assert!(e.contains("object") && e.contains("line 2"), "{e}");
+        let missing = read_any_table(Path::new("/nonexistent/t.parquet")).unwrap_err();
+        assert!(missing.to_string().contains("t.parquet"), "{missing}");
     }
 }

@@ -25,7 +25,8 @@ pub enum Source {
         object: Option<String>,
         variant: Variant,
     },
-    /// A CSV table: `label` is a column of two values, `stable_value` the one that means a
+    /// A table, CSV or Parquet (by the extension; [`csv::read_any_table`]): `label` is a column
+    /// of two values, `stable_value` the one that means a
     /// stable grasp (`1`, `yes`, `held`: compared as numbers when both are numbers, else as
     /// text); the features are the columns named in `features` and, after them, every other
     /// column whose name starts with one of `prefixes`. Other columns are ignored. With `group` (a
@@ -44,6 +45,12 @@ pub enum Source {
 pub fn is_csv(path: &Path) -> bool {
     path.extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("csv"))
+}
+
+/// Whether a path names a Parquet file (by its extension).
+pub fn is_parquet(path: &Path) -> bool {
+    path.extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("parquet"))
 }
 
 fn content(path: &Path, what: String) -> ExperimentError {
@@ -117,7 +124,7 @@ pub fn load(source: &Source, params: &StabilityParams) -> Result<Dataset, Experi
             prefixes,
             group,
         } => {
-            let table = csv::read_table(path)?;
+            let table = csv::read_any_table(path)?;
             let features = feature_columns(&table, features, prefixes, Some(label));
             // Text columns (an object's name, a verdict) may be in the file; the features used
             // must be numbers throughout.
@@ -221,11 +228,14 @@ pub fn predict(
 ) -> Result<Predictions, ExperimentError> {
     match model.layout() {
         FeatureLayout::Columns { names } => {
-            if !is_csv(data) {
+            // A Parquet file is read as a table here: a grasp dataset lacks the model's columns,
+            // which the table reader then names.
+            if !is_csv(data) && !is_parquet(data) {
                 return Err(content(
                     data,
                     format!(
-                        "the model reads the table columns {}; give it a CSV file with them",
+                        "the model reads the table columns {}; give it a CSV or Parquet table \
+                         with them",
                         names.join(", ")
                     ),
                 ));
@@ -268,7 +278,7 @@ fn predict_table(
     names: &[String],
     path: &Path,
 ) -> Result<Predictions, ExperimentError> {
-    let table = csv::read_table(path)?;
+    let table = csv::read_any_table(path)?;
     let idx = names
         .iter()
         .map(|n| table.numeric_index(n))
