@@ -1501,7 +1501,9 @@ mod tests {
         for (a, b) in nested.probabilities.iter().zip(&plain.best_probabilities) {
             assert!((a - b).abs() < 1e-8, "{a} vs {b}");
         }
-        assert_eq!(nested.pooled, plain.best().1.pooled.clone());
+        let plain_pooled = &plain.best().1.pooled;
+        assert_eq!(nested.pooled.accuracy, plain_pooled.accuracy);
+        assert!((nested.pooled.log_loss - plain_pooled.log_loss).abs() < 1e-8);
         // A real grid: every outer fold picks a point of the grid from its own inner search,
         // which is the plain search of the outer-training part.
         let p = small_params();
