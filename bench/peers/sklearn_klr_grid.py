@@ -140,17 +140,24 @@ def main():
           f"= {len(SIGMA_T) * len(C_KLR) * FOLDS} fits a side")
     wall, cpu, acc, params = sklearn_grid(x, stable, fold, a.jobs)
     sigma = (0.5 / params["svc__gamma"]) ** 0.5
+    # joblib's worker processes outlive the search, so their CPU time is not counted by
+    # RUSAGE_CHILDREN: the CPU figure holds for --jobs 1 only.
+    cpu_text = f"CPU {cpu:.2f} s" if a.jobs == 1 else "CPU not counted with n_jobs > 1"
     print(f"scikit-learn {sklearn.__version__} SVC rbf, n_jobs={a.jobs}: wall {wall:.2f} s, "
-          f"CPU {cpu:.2f} s; best sigma_t = {sigma:g}, C = {params['svc__C']:g} "
+          f"{cpu_text}; best sigma_t = {sigma:g}, C = {params['svc__C']:g} "
           f"(c = {0.5 / params['svc__C']:g}): {100 * acc:.1f}%")
     env = dict(os.environ, RAYON_NUM_THREADS=str(a.jobs))
     cmd = [a.tactus, a.out]
     wall0 = time.perf_counter()
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     out = subprocess.run(cmd, env=env, capture_output=True, text=True)
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
     wall = time.perf_counter() - wall0
+    cpu = after.ru_utime - before.ru_utime + after.ru_stime - before.ru_stime
     if out.returncode != 0:
         sys.exit(f"{' '.join(cmd)} failed:\n{out.stderr}")
-    print(f"Tactus KLR, RAYON_NUM_THREADS={a.jobs} (process wall {wall:.2f} s):")
+    print(f"Tactus KLR, RAYON_NUM_THREADS={a.jobs}: process wall {wall:.2f} s, CPU {cpu:.2f} s "
+          f"(CSV reading included):")
     sys.stdout.write(out.stdout)
 
 
