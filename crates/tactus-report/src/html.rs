@@ -611,7 +611,7 @@ ul.files { columns: 3; font-size: 0.9em; }
 figure { margin: 1.2em 0; }
 figure img { max-width: 100%; height: auto; display: block; }
 figure.picture .pair { display: flex; flex-wrap: wrap; gap: 16px; align-items: flex-start; }
-figure.picture .pair > img, figure.picture .pair > picture { flex: 0 1 auto; max-width: 100%; }
+figure.picture .pair img, figure.picture .pair picture { flex: 0 1 auto; max-width: 100%; }
 img.render { border: 1px solid #ddd; }
 figcaption { color: #444; font-size: 0.92em; margin-top: 0.4em; }
 figcaption .files { color: #888; white-space: nowrap; }
