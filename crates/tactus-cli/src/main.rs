@@ -9,6 +9,7 @@ mod data;
 mod demo;
 mod learn;
 mod progress;
+mod reflex;
 mod sim;
 mod stability;
 
@@ -56,6 +57,9 @@ enum Command {
     /// Paper 003's tactile pick-and-place controller: runs, the table, replays, recordings.
     #[command(subcommand)]
     Control(control::Command),
+    /// Paper 000's grasp reflex on the Ability hand: collect, train, explain, servo, Table I.
+    #[command(subcommand)]
+    Reflex(reflex::Command),
 }
 
 fn main() -> ExitCode {
@@ -75,6 +79,7 @@ fn main() -> ExitCode {
         Command::Stability(c) => stability::run(c),
         Command::Learn(c) => learn::run(c),
         Command::Control(c) => control::run(c),
+        Command::Reflex(c) => reflex::run(c),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

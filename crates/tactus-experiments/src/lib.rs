@@ -10,6 +10,7 @@ pub mod demo;
 pub mod error;
 pub mod plot;
 pub mod progress;
+pub mod reflex;
 pub mod report;
 pub mod stability;
 pub mod world;

@@ -6,6 +6,7 @@ pub mod error;
 pub mod features;
 pub mod filters;
 pub mod recording;
+pub mod reflex;
 pub mod replay;
 pub mod runner;
 pub mod stability;

@@ -165,6 +165,19 @@ struct ObjectFile {
     seeds: Vec<SeedFile>,
     #[serde(default)]
     exploration: Option<ExplorationParams>,
+    #[serde(default)]
+    holster: Option<Holster>,
+}
+
+/// How a tool sits in a holster (paper 000): its lower end stands in a sleeve of this depth,
+/// whose walls clear the tool's footprint by `clearance` on every side.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Holster {
+    /// Height of the sleeve's walls above its floor (m).
+    pub depth: f64,
+    /// Gap between the tool's footprint and each wall (m).
+    pub clearance: f64,
 }
 
 /// A catalog object, validated.
@@ -185,6 +198,8 @@ pub struct ObjectSpec {
     pub seeds: Vec<SeedGrasp>,
     /// This object's exploration spread, when it differs from the collection's.
     pub exploration: Option<ExplorationParams>,
+    /// How the object sits in a holster, for tools.
+    pub holster: Option<Holster>,
     /// The file the object came from.
     pub path: PathBuf,
 }
@@ -296,6 +311,10 @@ impl ObjectSpec {
         if let Some(e) = &f.exploration {
             e.validate().map_err(|r| bad(path, r))?;
         }
+        if let Some(h) = &f.holster {
+            positive("holster.depth", h.depth)?;
+            positive("holster.clearance", h.clearance)?;
+        }
         let spec = ObjectSpec {
             name: f.name,
             description: f.description,
@@ -307,6 +326,7 @@ impl ObjectSpec {
             parts: f.parts,
             seeds,
             exploration: f.exploration,
+            holster: f.holster,
             path: path.to_path_buf(),
         };
         let (lo, hi) = spec.bounds(&UnitQuaternion::identity());
@@ -338,6 +358,35 @@ impl ObjectSpec {
                 let v = centre + rot * s;
                 lo = lo.inf(&v);
                 hi = hi.sup(&v);
+            }
+        }
+        (lo, hi)
+    }
+
+    /// Horizontal bounds (x, y) of the parts of the standing object that reach below `z` (m,
+    /// object frame): the footprint a holster's sleeve of that depth surrounds.
+    pub fn footprint_below(&self, z: f64) -> ([f64; 2], [f64; 2]) {
+        let mut lo = [f64::INFINITY; 2];
+        let mut hi = [f64::NEG_INFINITY; 2];
+        for p in &self.parts {
+            let h = p.shape.half_extents();
+            let rot = p.rotation();
+            let centre = Vector3::from(p.pos);
+            let corners: Vec<Vector3<f64>> = (0..8)
+                .map(|c| {
+                    let s = Vector3::new(
+                        if c & 1 == 0 { -h.x } else { h.x },
+                        if c & 2 == 0 { -h.y } else { h.y },
+                        if c & 4 == 0 { -h.z } else { h.z },
+                    );
+                    centre + rot * s
+                })
+                .collect();
+            if corners.iter().any(|v| v.z < z) {
+                for v in &corners {
+                    lo = [lo[0].min(v.x), lo[1].min(v.y)];
+                    hi = [hi[0].max(v.x), hi[1].max(v.y)];
+                }
             }
         }
         (lo, hi)

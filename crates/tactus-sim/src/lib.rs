@@ -8,6 +8,7 @@ pub mod error;
 pub mod explore;
 pub mod hand_check;
 pub mod hands;
+pub mod holster;
 pub mod mjcf;
 pub mod scene;
 pub mod sim_hand;

@@ -627,6 +627,18 @@ fn read_live(
         reading.joints.position[k] = data.qpos()[q];
         reading.joints.velocity[k] = data.qvel()[d];
     }
+    // The joint readings as the hand's driver reports them, for hands whose description models
+    // its encoders (noise from the same stream as the tactile cells').
+    if let (Some(e), Sensors::Real) = (scene.hand.encoder, sensors) {
+        for p in &mut reading.joints.position {
+            let z = if e.noise > 0.0 {
+                rng.sample::<f64, _>(StandardNormal)
+            } else {
+                0.0
+            };
+            *p = e.reading(*p, z);
+        }
+    }
     for (k, m) in idx.motors.iter().enumerate() {
         let effort = data.ctrl()[m.actuator];
         reading.actuators.position[k] = data.qpos()[m.qpos];

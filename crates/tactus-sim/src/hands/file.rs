@@ -12,8 +12,8 @@ use serde::Deserialize;
 use tactus_core::SensorScale;
 
 use super::{
-    Accelerometer, Axis, Closing, Coupling, GraspMode, HandModel, Link, MotorModel, PadModel,
-    PadSegment, Servo, TactileSensor,
+    Accelerometer, Axis, Closing, Coupling, Encoder, GraspMode, HandModel, Link, MotorModel,
+    PadModel, PadSegment, Servo, TactileSensor,
 };
 use crate::error::SimError;
 use crate::tactile::TactileParams;
@@ -28,6 +28,7 @@ struct HandFile {
     limits: LimitsFile,
     servos: BTreeMap<String, ServoFile>,
     joints: Vec<JointFile>,
+    encoders: Option<EncoderFile>,
     motors: Vec<MotorFile>,
     #[serde(default)]
     couplings: Vec<CouplingFile>,
@@ -63,6 +64,13 @@ struct ServoFile {
 #[serde(deny_unknown_fields)]
 struct JointFile {
     name: String,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct EncoderFile {
+    resolution: f64,
+    noise: f64,
 }
 
 #[derive(Debug, Deserialize)]
@@ -278,6 +286,13 @@ pub fn parse(text: &str, path: &Path) -> Result<HandModel, SimError> {
         .map(|(i, j)| c.name(&format!("joints[{i}].name"), &j.name))
         .collect::<Result<Vec<_>, _>>()?;
     c.unique("joints", joints.iter().map(String::as_str))?;
+    let encoder = match &f.encoders {
+        Some(e) => Some(Encoder {
+            resolution: c.non_negative("encoders.resolution", e.resolution)?,
+            noise: c.non_negative("encoders.noise", e.noise)?,
+        }),
+        None => None,
+    };
     if f.motors.is_empty() {
         return Err(c.err("motors", "a hand needs at least one motor"));
     }
@@ -383,6 +398,7 @@ pub fn parse(text: &str, path: &Path) -> Result<HandModel, SimError> {
         wrist_joint: c.name("wrist.free_joint", &f.wrist.free_joint)?,
         wrist_target: c.name("wrist.target", &f.wrist.target)?,
         joints,
+        encoder,
         motors,
         couplings,
         pads,

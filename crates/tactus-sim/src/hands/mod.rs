@@ -28,11 +28,14 @@ pub enum BuiltinHand {
     Reflex1,
     /// The ReFlex TakkTile 2: 14 sensors a finger and a palm accelerometer (paper 003).
     Reflex2,
+    /// The PSYONIC Ability Hand-like five-finger hand: six motors, fingertip pressure sensors
+    /// (paper 000).
+    Ability,
 }
 
 impl BuiltinHand {
     /// Every built-in hand, in listing order.
-    pub const ALL: [BuiltinHand; 3] = [Self::Sdh, Self::Reflex1, Self::Reflex2];
+    pub const ALL: [BuiltinHand; 4] = [Self::Sdh, Self::Reflex1, Self::Reflex2, Self::Ability];
 
     /// The name the hand goes by on the command line and in records.
     pub fn name(self) -> &'static str {
@@ -40,6 +43,7 @@ impl BuiltinHand {
             Self::Sdh => "sdh",
             Self::Reflex1 => "reflex1",
             Self::Reflex2 => "reflex2",
+            Self::Ability => "ability",
         }
     }
 
@@ -170,6 +174,28 @@ pub struct Servo {
     pub kd: f64,
 }
 
+/// The model of the hand's joint position readings: what its driver reports for a joint angle.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Encoder {
+    /// One count of the reported position (rad); 0 for an unquantised reading.
+    pub resolution: f64,
+    /// Standard deviation of the reading's noise (rad).
+    pub noise: f64,
+}
+
+impl Encoder {
+    /// The reported angle for a true angle `q`, with `z` a standard normal draw for its noise:
+    /// `q + noise z`, rounded to whole counts of `resolution`.
+    pub fn reading(&self, q: f64, z: f64) -> f64 {
+        let v = q + self.noise * z;
+        if self.resolution > 0.0 {
+            (v / self.resolution).round() * self.resolution
+        } else {
+            v
+        }
+    }
+}
+
 /// A motor of a hand model and the joint it drives.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MotorModel {
@@ -254,6 +280,9 @@ pub struct HandModel {
     pub wrist_target: String,
     /// Sensed joints, in reading order.
     pub joints: Vec<String>,
+    /// The joint readings' model, for hands whose description gives one (`[encoders]`); the
+    /// readings are the simulated angles otherwise.
+    pub encoder: Option<Encoder>,
     /// Motors, in command order.
     pub motors: Vec<MotorModel>,
     pub couplings: Vec<Coupling>,
@@ -350,7 +379,7 @@ mod tests {
     fn palm_pose_puts_the_grasp_centre_on_the_seed_point() {
         for hand in BuiltinHand::ALL {
             let h = hand.load().unwrap();
-            for fingers in [Fingers::Two, Fingers::Three] {
+            for fingers in h.modes().into_iter().map(|(f, _)| f) {
                 let seed = SeedGrasp {
                     name: "s".into(),
                     point: Vector3::new(0.0, 0.0, 0.1),
@@ -368,6 +397,24 @@ mod tests {
                 assert!((r.matrix().determinant() - 1.0).abs() < 1e-12);
             }
         }
+    }
+
+    #[test]
+    fn an_encoder_quantises_to_its_resolution_and_scales_its_noise() {
+        let e = Encoder {
+            resolution: 0.01,
+            noise: 0.002,
+        };
+        assert!((e.reading(0.123, 0.0) - 0.12).abs() < 1e-12);
+        assert!((e.reading(0.123, 1.0) - 0.13).abs() < 1e-12);
+        let exact = Encoder {
+            resolution: 0.0,
+            noise: 0.0,
+        };
+        assert_eq!(exact.reading(0.123, 5.0), 0.123);
+        let ability = BuiltinHand::Ability.load().unwrap();
+        assert!(ability.encoder.is_some());
+        assert!(BuiltinHand::Sdh.load().unwrap().encoder.is_none());
     }
 
     #[test]
@@ -401,7 +448,7 @@ mod tests {
         }
         let e = HandModel::resolve("shadow").unwrap_err().to_string();
         assert!(
-            e.contains("shadow") && e.contains("sdh, reflex1, reflex2"),
+            e.contains("shadow") && e.contains("sdh, reflex1, reflex2, ability"),
             "{e}"
         );
     }

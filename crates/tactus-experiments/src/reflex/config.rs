@@ -1,0 +1,171 @@
+//! The holster experiment's constants (paper 000, sections IV-B and IV-C), with defaults.
+use serde::{Deserialize, Serialize};
+use tactus_grasp::reflex::ReflexParams;
+use tactus_sim::holster::HolsterParams;
+
+use crate::error::ExperimentError;
+
+/// Every constant of collection, servoing and judging. Where the paper gives one, the default
+/// is the paper's; the others are stated choices.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ReflexConfig {
+    /// The reflex itself (p*, delta, step budget, selection alpha).
+    pub reflex: ReflexParams,
+    pub holster: HolsterParams,
+    /// Eq. 3's x, y, z as palm-frame unit vectors: forward/backward along the fingers (palm
+    /// +y), far/close along the approach (palm +z), low/high along the handle (palm +x, up
+    /// when the tool stands in its holster).
+    pub basis: [[f64; 3]; 3],
+    /// Noise of the initial guess: sd of its offset along each basis direction (m) and of its
+    /// turn about the approach axis (degrees). The paper adds noise to the holster pose without
+    /// saying how much; 1.5 cm and 8 degrees (choices) make one or two 3 cm moves typical.
+    pub guess_sigma: f64,
+    pub guess_rotation_sigma_deg: f64,
+    /// Section IV-B: placements per state and readings per placement (10 and 10).
+    pub placements: usize,
+    pub readings: usize,
+    /// Displacement of a training placement along its state's direction (m, uniform range).
+    pub offset_range: [f64; 2],
+    /// Largest offset along the other directions of a training placement (m, uniform).
+    pub jitter: f64,
+    /// Largest offset of a secure training placement along each direction (m).
+    pub secure_jitter: f64,
+    /// How far back along the approach a no-contact placement is (m, uniform range).
+    pub no_contact_range: [f64; 2],
+    /// Turn of a rotational-state placement (degrees, uniform range).
+    pub rotation_range_deg: [f64; 2],
+    /// Share of each state's placements that train; the rest validate.
+    pub train_share: f64,
+    /// The arm's moves: the approach starts this far back (m), and the times (s) of the
+    /// approach, the fingers' closing and opening, and one adjustment.
+    pub approach_back: f64,
+    pub approach_time: f64,
+    pub close_time: f64,
+    pub open_time: f64,
+    pub move_time: f64,
+    /// The lift out of the holster (m, s) and the hold after it (s).
+    pub lift: f64,
+    pub lift_time: f64,
+    pub hold_time: f64,
+    /// Manipulation test: a pull of this force (N) along each world axis both ways, `pull_hold`
+    /// s each and `pull_rest` s between; the tool is taken out when it shifts more than
+    /// `max_shift` (m) in the palm. 20 N: a firm one-handed tug (estimate), above the heaviest
+    /// tool's weight (the drill's 15.7 N), so a grasp that passes holds the tool against a
+    /// second tool's weight in any direction.
+    pub pull_force: f64,
+    pub pull_hold: f64,
+    pub pull_rest: f64,
+    pub max_shift: f64,
+    /// The training tool, and Table I's tools in the paper's order.
+    pub reference_tool: String,
+    pub tools: Vec<String>,
+    /// The tools the paper calls impractical for the hand (left out of the practical total).
+    pub impractical: Vec<String>,
+    /// The tools the multi-tool variant trains on.
+    pub multi_tools: Vec<String>,
+}
+
+impl Default for ReflexConfig {
+    fn default() -> Self {
+        Self {
+            reflex: ReflexParams::default(),
+            holster: HolsterParams::default(),
+            basis: [[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0]],
+            guess_sigma: 0.015,
+            guess_rotation_sigma_deg: 8.0,
+            placements: 10,
+            readings: 10,
+            offset_range: [0.02, 0.045],
+            jitter: 0.004,
+            secure_jitter: 0.006,
+            no_contact_range: [0.07, 0.1],
+            rotation_range_deg: [10.0, 25.0],
+            train_share: 0.7,
+            approach_back: 0.05,
+            approach_time: 0.3,
+            close_time: 0.5,
+            open_time: 0.3,
+            move_time: 0.3,
+            lift: 0.12,
+            lift_time: 0.6,
+            hold_time: 0.5,
+            pull_force: 20.0,
+            pull_hold: 0.4,
+            pull_rest: 0.2,
+            max_shift: 0.02,
+            reference_tool: "drill".into(),
+            tools: [
+                "drill",
+                "screwdriver",
+                "paint_scraper",
+                "level",
+                "gyro_drill",
+                "selfie_stick",
+                "air_can",
+            ]
+            .map(String::from)
+            .to_vec(),
+            impractical: vec!["selfie_stick".into(), "air_can".into()],
+            multi_tools: vec!["drill".into(), "screwdriver".into(), "level".into()],
+        }
+    }
+}
+
+impl ReflexConfig {
+    /// Checks every value, naming the one at fault.
+    pub fn validate(&self) -> Result<(), ExperimentError> {
+        self.reflex.validate()?;
+        let bad = |what: &str| Err(ExperimentError::Params(format!("reflex config: {what}")));
+        for (i, b) in self.basis.iter().enumerate() {
+            let n = (b[0] * b[0] + b[1] * b[1] + b[2] * b[2]).sqrt();
+            if !(n - 1.0).abs().lt(&1e-6) {
+                return bad(&format!("basis[{i}] is not a unit vector"));
+            }
+        }
+        let positive = [
+            ("guess_sigma", self.guess_sigma),
+            ("jitter", self.jitter),
+            ("secure_jitter", self.secure_jitter),
+            ("approach_back", self.approach_back),
+            ("approach_time", self.approach_time),
+            ("close_time", self.close_time),
+            ("open_time", self.open_time),
+            ("move_time", self.move_time),
+            ("lift", self.lift),
+            ("lift_time", self.lift_time),
+            ("hold_time", self.hold_time),
+            ("pull_force", self.pull_force),
+            ("pull_hold", self.pull_hold),
+            ("pull_rest", self.pull_rest),
+            ("max_shift", self.max_shift),
+        ];
+        for (k, v) in positive {
+            if !(v.is_finite() && v > 0.0) {
+                return bad(&format!("{k} = {v} must be positive"));
+            }
+        }
+        if !(self.guess_rotation_sigma_deg.is_finite() && self.guess_rotation_sigma_deg >= 0.0) {
+            return bad("guess_rotation_sigma_deg must be >= 0");
+        }
+        for (k, r) in [
+            ("offset_range", self.offset_range),
+            ("no_contact_range", self.no_contact_range),
+            ("rotation_range_deg", self.rotation_range_deg),
+        ] {
+            if !(r[0].is_finite() && r[1].is_finite() && 0.0 <= r[0] && r[0] <= r[1]) {
+                return bad(&format!("{k} = {r:?} is not a range"));
+            }
+        }
+        if self.placements < 2 || self.readings == 0 {
+            return bad("placements must be at least 2 and readings at least 1");
+        }
+        if !(self.train_share > 0.0 && self.train_share < 1.0) {
+            return bad("train_share must be in (0, 1)");
+        }
+        if self.tools.is_empty() {
+            return bad("tools is empty");
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,467 @@
+//! Paper 000 end to end: the reflex trained on the drill (section IV-B), then Table I on the
+//! drill and six novel tools (section IV-C), each from its one reference secure grasp, and the
+//! variants beyond the paper (rotational states, training on several tools, pressure terms) on
+//! the same trials.
+pub mod config;
+pub mod trial;
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use tactus_grasp::reflex::{LabelledReading, ReflexModel, ReflexParams, State};
+use tactus_sim::holster::HolsterWorld;
+use tactus_sim::mjcf::WorldOptions;
+use tactus_sim::{Catalog, HandModel};
+
+pub use config::ReflexConfig;
+pub use trial::{Outcome, Step, TrialRecord};
+
+use crate::error::ExperimentError;
+
+/// Paper 000, Table I: (tool, in-hand, manipulation), and its totals.
+pub const PAPER_TABLE: [(&str, f64, f64); 7] = [
+    ("drill", 1.00, 1.00),
+    ("screwdriver", 1.00, 0.83),
+    ("paint_scraper", 1.00, 0.67),
+    ("level", 0.83, 0.67),
+    ("gyro_drill", 1.00, 0.50),
+    ("selfie_stick", 1.00, 0.33),
+    ("air_can", 1.00, 0.17),
+];
+pub const PAPER_TOTAL: (f64, f64) = (0.98, 0.60);
+pub const PAPER_PRACTICAL: (f64, f64) = (0.97, 0.73);
+/// Section IV-B's surviving terms and validation accuracy.
+pub const PAPER_TERMS: [&str; 2] = ["d_index*d_pinky", "d_middle*d_pinky"];
+pub const PAPER_ACCURACY: f64 = 0.89;
+
+/// The reflex variants measured on the same trials.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Variant {
+    /// The paper's model: the drill, eight states, joint distances and their products.
+    Faithful,
+    /// Beyond the paper: two rotational states (turns about the approach axis).
+    Rotational,
+    /// Beyond the paper: trained on several tools, each with its own reference.
+    MultiTool,
+    /// Beyond the paper: the fingertip pressures as candidate terms.
+    Pressure,
+}
+
+impl Variant {
+    pub const ALL: [Variant; 4] = [
+        Variant::Faithful,
+        Variant::Rotational,
+        Variant::MultiTool,
+        Variant::Pressure,
+    ];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Variant::Faithful => "faithful",
+            Variant::Rotational => "rotational",
+            Variant::MultiTool => "multi_tool",
+            Variant::Pressure => "pressure",
+        }
+    }
+
+    fn states(self) -> &'static [State] {
+        match self {
+            Variant::Rotational => &State::WITH_ROTATION,
+            _ => &State::PAPER,
+        }
+    }
+}
+
+impl std::str::FromStr for Variant {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        Variant::ALL
+            .into_iter()
+            .find(|v| v.name() == s)
+            .ok_or_else(|| {
+                format!(
+                    "unknown variant {s:?}; the variants are {}",
+                    Variant::ALL.map(Variant::name).join(", ")
+                )
+            })
+    }
+}
+
+/// Success shares of one tool, or of a set of tools.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Rates {
+    pub in_hand: f64,
+    pub manipulation: f64,
+}
+
+/// One tool's row of Table I.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ToolResult {
+    pub in_hand: f64,
+    pub manipulation: f64,
+    pub trials: usize,
+    /// 95% Wilson intervals.
+    pub in_hand_ci: [f64; 2],
+    pub manipulation_ci: [f64; 2],
+    /// Trials the reflex called secure within its step budget, and the mean adjustments.
+    pub secure_within_budget: f64,
+    pub mean_moves: f64,
+    pub practical: bool,
+    /// Paper 000's figures for this tool (6 trials).
+    pub paper: Option<Rates>,
+}
+
+/// Table I for one variant.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct VariantResult {
+    pub tools: BTreeMap<String, ToolResult>,
+    pub total: Rates,
+    pub practical_total: Rates,
+    /// Validation accuracy of the states (section IV-B).
+    pub state_accuracy: f64,
+    /// Terms that survived selection.
+    pub terms: Vec<String>,
+    pub llr_pvalue: f64,
+    pub training_tools: Vec<String>,
+}
+
+/// The experiment's result, written as `reflex.json`: the faithful model's Table I at the top
+/// level, the variants beside it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ReflexResult {
+    pub seed: u64,
+    pub trials_per_tool: usize,
+    pub pull_force: f64,
+    pub tools: BTreeMap<String, ToolResult>,
+    pub total: Rates,
+    pub practical_total: Rates,
+    pub state_accuracy: f64,
+    pub terms: Vec<String>,
+    pub paper_terms: Vec<String>,
+    pub paper_state_accuracy: f64,
+    pub paper_total: Rates,
+    pub paper_practical_total: Rates,
+    pub variants: BTreeMap<String, VariantResult>,
+}
+
+/// 95% Wilson score interval of `k` successes in `n`.
+pub fn wilson(k: usize, n: usize) -> [f64; 2] {
+    if n == 0 {
+        return [0.0, 1.0];
+    }
+    let z = 1.959_963_984_540_054_f64;
+    let (k, n) = (k as f64, n as f64);
+    let p = k / n;
+    let d = 1.0 + z * z / n;
+    let c = (p + z * z / (2.0 * n)) / d;
+    let h = z * (p * (1.0 - p) / n + z * z / (4.0 * n * n)).sqrt() / d;
+    [(c - h).max(0.0), (c + h).min(1.0)]
+}
+
+/// The worlds of the experiment's tools, built once.
+pub struct Worlds {
+    pub worlds: BTreeMap<String, HolsterWorld>,
+}
+
+impl Worlds {
+    /// The holster world of each tool named in `cfg` (its tools and training tools).
+    pub fn new(
+        hand: &HandModel,
+        catalog: &Catalog,
+        cfg: &ReflexConfig,
+    ) -> Result<Self, ExperimentError> {
+        let mut names: Vec<String> = cfg.tools.clone();
+        for t in cfg
+            .multi_tools
+            .iter()
+            .chain(std::iter::once(&cfg.reference_tool))
+        {
+            if !names.contains(t) {
+                names.push(t.clone());
+            }
+        }
+        let worlds = names
+            .par_iter()
+            .map(|n| {
+                let tool = catalog.get(n)?.clone();
+                Ok((
+                    n.clone(),
+                    HolsterWorld::new(hand.clone(), tool, WorldOptions::default(), &cfg.holster)?,
+                ))
+            })
+            .collect::<Result<BTreeMap<_, _>, ExperimentError>>()?;
+        Ok(Self { worlds })
+    }
+
+    pub fn get(&self, name: &str) -> Result<&HolsterWorld, ExperimentError> {
+        self.worlds
+            .get(name)
+            .ok_or_else(|| ExperimentError::Params(format!("no world for tool {name}")))
+    }
+}
+
+/// Every tool's reference secure configuration (one example each).
+pub fn references(
+    worlds: &Worlds,
+    cfg: &ReflexConfig,
+    seed: u64,
+) -> Result<BTreeMap<String, Vec<f64>>, ExperimentError> {
+    worlds
+        .worlds
+        .par_iter()
+        .map(|(n, w)| Ok((n.clone(), trial::reference_configuration(w, cfg, seed)?)))
+        .collect()
+}
+
+/// Section IV-B's data for `tool` with `states`, collected in parallel by state.
+pub fn collect_tool(
+    worlds: &Worlds,
+    cfg: &ReflexConfig,
+    tool: &str,
+    states: &[State],
+    reference: &[f64],
+    seed: u64,
+) -> Result<Vec<LabelledReading>, ExperimentError> {
+    let w = worlds.get(tool)?;
+    // One state at a time on its own thread; the streams are the same as a serial run's since
+    // each placement draws from its own (state, placement) stream.
+    let per_state: Vec<Vec<LabelledReading>> = states
+        .par_iter()
+        .enumerate()
+        .map(|(si, _)| trial::collect(w, cfg, states, reference, seed, Some(si)))
+        .collect::<Result<_, ExperimentError>>()?;
+    Ok(per_state.into_iter().flatten().collect())
+}
+
+/// Trains a variant's model.
+pub fn train_variant(
+    variant: Variant,
+    worlds: &Worlds,
+    cfg: &ReflexConfig,
+    refs: &BTreeMap<String, Vec<f64>>,
+    seed: u64,
+) -> Result<ReflexModel, ExperimentError> {
+    let tools: Vec<String> = match variant {
+        Variant::MultiTool => cfg.multi_tools.clone(),
+        _ => vec![cfg.reference_tool.clone()],
+    };
+    let states = variant.states();
+    let mut data = Vec::new();
+    for t in &tools {
+        let r = refs
+            .get(t)
+            .ok_or_else(|| ExperimentError::Params(format!("no reference for {t}")))?;
+        data.extend(collect_tool(worlds, cfg, t, states, r, seed)?);
+    }
+    let w = worlds.get(&tools[0])?;
+    let spec = &w.scene.spec;
+    let params = ReflexParams {
+        pressure_terms: variant == Variant::Pressure,
+        ..cfg.reflex.clone()
+    };
+    Ok(ReflexModel::train(
+        &data,
+        states,
+        spec.joints.iter().map(|j| j.name.clone()).collect(),
+        spec.tactile.iter().map(|t| t.name.clone()).collect(),
+        params,
+        cfg.train_share,
+    )?)
+}
+
+/// Runs `trials` servo trials per tool under `model`.
+pub fn run_trials(
+    worlds: &Worlds,
+    cfg: &ReflexConfig,
+    model: &ReflexModel,
+    refs: &BTreeMap<String, Vec<f64>>,
+    trials: usize,
+    seed: u64,
+) -> Result<Vec<TrialRecord>, ExperimentError> {
+    let jobs: Vec<(String, usize)> = cfg
+        .tools
+        .iter()
+        .flat_map(|t| (0..trials).map(move |i| (t.clone(), i)))
+        .collect();
+    jobs.par_iter()
+        .map(|(t, i)| {
+            let r = refs
+                .get(t)
+                .ok_or_else(|| ExperimentError::Params(format!("no reference for {t}")))?;
+            trial::servo_trial(worlds.get(t)?, cfg, model, r, seed, *i)
+        })
+        .collect()
+}
+
+/// Table I from trial records.
+pub fn summarise(
+    cfg: &ReflexConfig,
+    model: &ReflexModel,
+    records: &[TrialRecord],
+) -> VariantResult {
+    let mut tools = BTreeMap::new();
+    let share = |k: usize, n: usize| if n == 0 { 0.0 } else { k as f64 / n as f64 };
+    let (mut all, mut prac) = ([0usize; 3], [0usize; 3]);
+    for t in &cfg.tools {
+        let rs: Vec<&TrialRecord> = records.iter().filter(|r| &r.tool == t).collect();
+        let n = rs.len();
+        let ih = rs.iter().filter(|r| r.in_hand).count();
+        let mp = rs.iter().filter(|r| r.manipulation).count();
+        let sec = rs.iter().filter(|r| r.outcome == Outcome::Secure).count();
+        let practical = !cfg.impractical.contains(t);
+        for (acc, on) in [(&mut all, true), (&mut prac, practical)] {
+            if on {
+                acc[0] += n;
+                acc[1] += ih;
+                acc[2] += mp;
+            }
+        }
+        let paper = PAPER_TABLE
+            .iter()
+            .find(|(name, _, _)| name == t)
+            .map(|&(_, a, b)| Rates {
+                in_hand: a,
+                manipulation: b,
+            });
+        tools.insert(
+            t.clone(),
+            ToolResult {
+                in_hand: share(ih, n),
+                manipulation: share(mp, n),
+                trials: n,
+                in_hand_ci: wilson(ih, n),
+                manipulation_ci: wilson(mp, n),
+                secure_within_budget: share(sec, n),
+                mean_moves: if n == 0 {
+                    0.0
+                } else {
+                    rs.iter().map(|r| r.moves as f64).sum::<f64>() / n as f64
+                },
+                practical,
+                paper,
+            },
+        );
+    }
+    VariantResult {
+        tools,
+        total: Rates {
+            in_hand: share(all[1], all[0]),
+            manipulation: share(all[2], all[0]),
+        },
+        practical_total: Rates {
+            in_hand: share(prac[1], prac[0]),
+            manipulation: share(prac[2], prac[0]),
+        },
+        state_accuracy: model.validation_accuracy,
+        terms: model.terms.iter().map(|t| t.name.clone()).collect(),
+        llr_pvalue: model.llr_pvalue,
+        training_tools: model
+            .training_tools
+            .iter()
+            .map(|(t, _)| t.clone())
+            .collect(),
+    }
+}
+
+/// Everything the experiment produced.
+pub struct ReflexRun {
+    pub result: ReflexResult,
+    pub models: BTreeMap<Variant, ReflexModel>,
+    pub records: BTreeMap<Variant, Vec<TrialRecord>>,
+}
+
+/// The experiment: references, training of each variant, `trials` trials per tool for each on
+/// the same seeded trials, Table I.
+pub fn run(
+    hand: &HandModel,
+    catalog: &Catalog,
+    cfg: &ReflexConfig,
+    variants: &[Variant],
+    trials: usize,
+    seed: u64,
+) -> Result<ReflexRun, ExperimentError> {
+    cfg.validate()?;
+    if trials == 0 {
+        return Err(ExperimentError::Params("trials must be at least 1".into()));
+    }
+    let worlds = Worlds::new(hand, catalog, cfg)?;
+    let refs = references(&worlds, cfg, seed)?;
+    let mut variants: Vec<Variant> = variants.to_vec();
+    if !variants.contains(&Variant::Faithful) {
+        variants.insert(0, Variant::Faithful);
+    }
+    let mut models = BTreeMap::new();
+    let mut records = BTreeMap::new();
+    let mut results = BTreeMap::new();
+    for v in variants {
+        let m = train_variant(v, &worlds, cfg, &refs, seed)?;
+        let rs = run_trials(&worlds, cfg, &m, &refs, trials, seed)?;
+        results.insert(v.name().to_string(), summarise(cfg, &m, &rs));
+        models.insert(v, m);
+        records.insert(v, rs);
+    }
+    let f = results
+        .get(Variant::Faithful.name())
+        .cloned()
+        .ok_or_else(|| ExperimentError::Params("the faithful variant did not run".into()))?;
+    let result = ReflexResult {
+        seed,
+        trials_per_tool: trials,
+        pull_force: cfg.pull_force,
+        tools: f.tools,
+        total: f.total,
+        practical_total: f.practical_total,
+        state_accuracy: f.state_accuracy,
+        terms: f.terms,
+        paper_terms: PAPER_TERMS.map(String::from).to_vec(),
+        paper_state_accuracy: PAPER_ACCURACY,
+        paper_total: Rates {
+            in_hand: PAPER_TOTAL.0,
+            manipulation: PAPER_TOTAL.1,
+        },
+        paper_practical_total: Rates {
+            in_hand: PAPER_PRACTICAL.0,
+            manipulation: PAPER_PRACTICAL.1,
+        },
+        variants: results,
+    };
+    Ok(ReflexRun {
+        result,
+        models,
+        records,
+    })
+}
+
+/// Writes `dir/reflex.json` (the result) and `dir/reflex_trials.json` (every trial of every
+/// variant), and each variant's model as `dir/reflex_model_<variant>.json`.
+pub fn write(run: &ReflexRun, dir: &Path) -> Result<(), ExperimentError> {
+    std::fs::create_dir_all(dir).map_err(|e| ExperimentError::io(dir, e))?;
+    let put = |name: &str, text: String| {
+        let p = dir.join(name);
+        std::fs::write(&p, text).map_err(|e| ExperimentError::io(&p, e))
+    };
+    let json = |v: &dyn erased::Json| v.to_json();
+    put("reflex.json", json(&run.result))?;
+    let trials: BTreeMap<&str, &Vec<TrialRecord>> =
+        run.records.iter().map(|(v, r)| (v.name(), r)).collect();
+    put("reflex_trials.json", json(&trials))?;
+    for (v, m) in &run.models {
+        m.save(&dir.join(format!("reflex_model_{}.json", v.name())))?;
+    }
+    Ok(())
+}
+
+mod erased {
+    /// Pretty JSON of any serialisable value.
+    pub trait Json {
+        fn to_json(&self) -> String;
+    }
+    impl<T: serde::Serialize> Json for T {
+        fn to_json(&self) -> String {
+            serde_json::to_string_pretty(self).unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}"))
+        }
+    }
+}

@@ -1,0 +1,368 @@
+//! One tool in its holster: the reference secure configuration, section IV-B's labelled
+//! placements, and section IV-C's servo trial (guess, grasp, read, decide, move, repeat; then
+//! lift and pull).
+use nalgebra::{UnitQuaternion, Vector3};
+use rand::Rng;
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+use tactus_core::{Hand, HandReading, Pose, seed};
+use tactus_grasp::reflex::{Action, LabelledReading, ReflexModel, State};
+use tactus_sim::holster::{HolsterWorld, command_positions, move_wrist, pull_test, tool_in_palm};
+use tactus_sim::{SimError, SimHand};
+
+use super::config::ReflexConfig;
+use crate::error::ExperimentError;
+
+/// A standard normal draw (Box-Muller).
+fn normal(rng: &mut ChaCha8Rng) -> f64 {
+    let a: f64 = 1.0 - rng.random::<f64>();
+    let b: f64 = rng.random();
+    (-2.0 * a.ln()).sqrt() * (std::f64::consts::TAU * b).cos()
+}
+
+/// A palm pose offset from `palm` by `t` along the basis directions (m) and turned by `turn`
+/// (rad) about the second basis direction (the approach), all in the palm frame.
+pub fn offset_pose(cfg: &ReflexConfig, palm: &Pose, t: [f64; 3], turn: f64) -> Pose {
+    let b = cfg.basis.map(Vector3::from);
+    let shift = b[0] * t[0] + b[1] * t[1] + b[2] * t[2];
+    let r = UnitQuaternion::from_scaled_axis(b[1] * turn);
+    palm.compose(&Pose::new(shift, r))
+}
+
+/// The pose change an action asks for, in the palm frame.
+fn apply(cfg: &ReflexConfig, palm: &Pose, a: Action) -> Pose {
+    match a {
+        Action::Stay => palm.clone(),
+        Action::Translate(t) => offset_pose(cfg, palm, t, 0.0),
+        Action::Rotate(r) => {
+            let b = cfg.basis.map(Vector3::from);
+            let v = b[0] * r[0] + b[1] * r[1] + b[2] * r[2];
+            palm.compose(&Pose::new(
+                Vector3::zeros(),
+                UnitQuaternion::from_scaled_axis(v),
+            ))
+        }
+    }
+}
+
+/// Joints and pressures of a reading, as the reflex takes them.
+pub fn reflex_inputs(reading: &HandReading, joints: &mut [f64], pressures: &mut [f64]) {
+    joints.copy_from_slice(&reading.joints.position);
+    for (p, a) in pressures.iter_mut().zip(&reading.tactile.arrays) {
+        *p = tactus_grasp::reflex::features::pressure(a.cells());
+    }
+}
+
+/// Approaches `palm` from `approach_back` behind it (along the palm's -z) and closes.
+fn grasp_at(
+    world: &HolsterWorld,
+    cfg: &ReflexConfig,
+    palm: &Pose,
+    sensor_rng: ChaCha8Rng,
+) -> Result<SimHand, ExperimentError> {
+    let back = palm.compose(&Pose::new(
+        Vector3::new(0.0, 0.0, -cfg.approach_back),
+        UnitQuaternion::identity(),
+    ));
+    let mut sim = world.start(&back)?;
+    sim.set_sensor_rng(sensor_rng);
+    command_positions(&mut sim, &world.open, 0.0)?;
+    move_wrist(&mut sim, &back, palm, cfg.approach_time);
+    command_positions(&mut sim, &world.closed, cfg.close_time)?;
+    sim.check_stable()?;
+    Ok(sim)
+}
+
+/// Takes `n` readings one physics step apart.
+fn readings(sim: &mut SimHand, n: usize) -> Result<Vec<HandReading>, ExperimentError> {
+    let mut out = Vec::with_capacity(n);
+    for _ in 0..n {
+        sim.step();
+        let mut r = HandReading::for_spec(sim.spec());
+        sim.read(&mut r).map_err(SimError::from)?;
+        out.push(r);
+    }
+    Ok(out)
+}
+
+/// The tool's one reference secure configuration q*_k (section IV-C: the tool placed in the
+/// hand once): the mean of `readings` joint readings of the grasp at the holster's secure pose.
+pub fn reference_configuration(
+    world: &HolsterWorld,
+    cfg: &ReflexConfig,
+    run_seed: u64,
+) -> Result<Vec<f64>, ExperimentError> {
+    let tool = &world
+        .scene
+        .object()
+        .map_or("", |o| o.name.as_str())
+        .to_string();
+    let rng = seed::stream(seed::sub_seed(run_seed, &format!("reference:{tool}")), 0);
+    let mut sim = grasp_at(world, cfg, &world.holster_guess(), rng)?;
+    let rs = readings(&mut sim, cfg.readings)?;
+    let n = rs[0].joints.position.len();
+    let mut q = vec![0.0; n];
+    for r in &rs {
+        for (a, b) in q.iter_mut().zip(&r.joints.position) {
+            *a += b / rs.len() as f64;
+        }
+    }
+    Ok(q)
+}
+
+/// Section IV-B's training data for one tool: for each state, `placements` placements of the
+/// hand in that state relative to the tool's secure grasp, `readings` readings at each, labelled
+/// with the state and the tool's reference configuration. With `only`, just that state's
+/// placements (the same readings as in a full collection).
+pub fn collect(
+    world: &HolsterWorld,
+    cfg: &ReflexConfig,
+    states: &[State],
+    reference: &[f64],
+    run_seed: u64,
+    only: Option<usize>,
+) -> Result<Vec<LabelledReading>, ExperimentError> {
+    let tool = world
+        .scene
+        .object()
+        .map_or("", |o| o.name.as_str())
+        .to_string();
+    let secure = world.holster_guess();
+    let mut out = Vec::new();
+    for (si, &state) in states.iter().enumerate() {
+        if only.is_some_and(|o| o != si) {
+            continue;
+        }
+        for placement in 0..cfg.placements {
+            let index = (si * cfg.placements + placement) as u64;
+            let mut rng = seed::stream(seed::sub_seed(run_seed, &format!("collect:{tool}")), index);
+            let mut u = |lo: f64, hi: f64| lo + (hi - lo) * rng.random::<f64>();
+            let j = cfg.jitter;
+            let mut t = [u(-j, j), u(-j, j), u(-j, j)];
+            let mut turn = 0.0;
+            match state {
+                State::SecureGrasp => {
+                    let s = cfg.secure_jitter;
+                    t = [u(-s, s), u(-s, s), u(-s, s)];
+                }
+                State::NoContact => {
+                    t[1] = -u(cfg.no_contact_range[0], cfg.no_contact_range[1]);
+                }
+                _ => match state.displacement() {
+                    Some((d, r)) => {
+                        if r.iter().any(|v| *v != 0.0) {
+                            let [lo, hi] = cfg.rotation_range_deg;
+                            turn = r[1].signum() * u(lo, hi).to_radians();
+                        } else {
+                            let k = (0..3).find(|&k| d[k] != 0.0).unwrap_or(0);
+                            t[k] = d[k].signum() * u(cfg.offset_range[0], cfg.offset_range[1]);
+                        }
+                    }
+                    None => {}
+                },
+            }
+            let pose = offset_pose(cfg, &secure, t, turn);
+            let srng = seed::stream(seed::sub_seed(run_seed, &format!("sensors:{tool}")), index);
+            let mut sim = grasp_at(world, cfg, &pose, srng)?;
+            for r in readings(&mut sim, cfg.readings)? {
+                let mut joints = vec![0.0; r.joints.position.len()];
+                let mut pressure = vec![0.0; r.tactile.arrays.len()];
+                reflex_inputs(&r, &mut joints, &mut pressure);
+                out.push(LabelledReading {
+                    tool: tool.clone(),
+                    state,
+                    placement,
+                    joints,
+                    pressure,
+                    reference: reference.to_vec(),
+                });
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// One decision of a servo run, as recorded.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Step {
+    /// Simulated time of the reading (s).
+    pub time: f64,
+    pub joints: Vec<f64>,
+    pub pressures: Vec<f64>,
+    pub probabilities: Vec<f64>,
+    pub state: State,
+    pub secure: bool,
+    pub action: Action,
+}
+
+/// How a servo trial ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Outcome {
+    /// The reflex called the grasp secure and the tool was lifted.
+    Secure,
+    /// The step budget ran out first; the tool stays in the holster.
+    BudgetExceeded,
+}
+
+/// One trial of Table I.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TrialRecord {
+    pub tool: String,
+    pub trial: usize,
+    pub outcome: Outcome,
+    /// Adjustments made.
+    pub moves: usize,
+    /// The tool came out of the holster and was not dropped.
+    pub in_hand: bool,
+    /// The pulls did not take it out of the hand.
+    pub manipulation: bool,
+    /// Ground truth for analysis: the guess's offset from the secure grasp along the basis (m)
+    /// and its turn (degrees); and the hand's offset when the reflex stopped.
+    pub guess_offset: [f64; 3],
+    pub guess_turn_deg: f64,
+    pub final_offset: [f64; 3],
+    pub max_backdrive: f64,
+    pub steps: Vec<Step>,
+}
+
+/// The palm's offset from `secure` along the basis (m).
+fn basis_offset(cfg: &ReflexConfig, secure: &Pose, palm: &Pose) -> [f64; 3] {
+    let d = palm.relative_to(secure).position();
+    cfg.basis.map(|b| Vector3::from(b).dot(&d))
+}
+
+/// Section IV-C's trial `trial` of `world`'s tool: an initial guess from the holster frame with
+/// noise, the reflex servo under `model` with the tool's `reference`, then (when secure) the lift
+/// out of the holster and the pull test.
+pub fn servo_trial(
+    world: &HolsterWorld,
+    cfg: &ReflexConfig,
+    model: &ReflexModel,
+    reference: &[f64],
+    run_seed: u64,
+    trial: usize,
+) -> Result<TrialRecord, ExperimentError> {
+    let tool = world
+        .scene
+        .object()
+        .map_or("", |o| o.name.as_str())
+        .to_string();
+    let mut rng = seed::stream(
+        seed::sub_seed(run_seed, &format!("trial:{tool}")),
+        trial as u64,
+    );
+    let mut n = || normal(&mut rng);
+    let g = [
+        n() * cfg.guess_sigma,
+        n() * cfg.guess_sigma,
+        n() * cfg.guess_sigma,
+    ];
+    let turn = n() * cfg.guess_rotation_sigma_deg.to_radians();
+    let secure_pose = world.holster_guess();
+    let mut palm = offset_pose(cfg, &secure_pose, g, turn);
+    let srng = seed::stream(
+        seed::sub_seed(run_seed, &format!("trial-sensors:{tool}")),
+        trial as u64,
+    );
+    let mut sim = grasp_at(world, cfg, &palm, srng)?;
+    let nj = sim.spec().joints.len();
+    let na = sim.spec().tactile.len();
+    let mut joints = vec![0.0; nj];
+    let mut pressures = vec![0.0; na];
+    let mut probs = vec![0.0; model.states.len()];
+    let mut scratch = model.scratch();
+    let mut reading = HandReading::for_spec(sim.spec());
+    let mut steps = Vec::new();
+    let mut outcome = Outcome::BudgetExceeded;
+    let mut moves = 0;
+    loop {
+        sim.read(&mut reading).map_err(SimError::from)?;
+        reflex_inputs(&reading, &mut joints, &mut pressures);
+        let (state, secure, action) =
+            model.decide_into(&joints, &pressures, reference, &mut scratch, &mut probs)?;
+        steps.push(Step {
+            time: reading.time,
+            joints: joints.clone(),
+            pressures: pressures.clone(),
+            probabilities: probs.clone(),
+            state,
+            secure,
+            action,
+        });
+        if secure {
+            outcome = Outcome::Secure;
+            break;
+        }
+        if moves >= model.params.step_budget {
+            break;
+        }
+        moves += 1;
+        // Open, move the arm by the action, close again.
+        command_positions(&mut sim, &world.open, cfg.open_time)?;
+        let next = apply(cfg, &palm, action);
+        move_wrist(&mut sim, &palm, &next, cfg.move_time);
+        palm = next;
+        command_positions(&mut sim, &world.closed, cfg.close_time)?;
+        sim.check_stable()?;
+    }
+    let final_offset = basis_offset(cfg, &secure_pose, &palm);
+    let mut in_hand = false;
+    let mut manipulation = false;
+    let mut max_backdrive = 0.0;
+    if outcome == Outcome::Secure {
+        let up = Pose::new(
+            palm.position() + Vector3::new(0.0, 0.0, cfg.lift),
+            palm.orientation(),
+        );
+        move_wrist(&mut sim, &palm, &up, cfg.lift_time);
+        sim.step_for(cfg.hold_time);
+        sim.check_stable()?;
+        let tool_now = sim.object_pose()?;
+        let rose = tool_now.position().z - world.tool_pose.position().z;
+        let near = tool_in_palm(&sim)?.position().norm() < 0.2;
+        in_hand = rose > 0.5 * cfg.lift && near;
+        if in_hand {
+            let closing: Vec<usize> = world
+                .open
+                .iter()
+                .zip(&world.closed)
+                .enumerate()
+                .filter(|(_, (o, c))| o != c)
+                .map(|(i, _)| i)
+                .collect();
+            let dirs = [
+                [1.0, 0.0, 0.0],
+                [-1.0, 0.0, 0.0],
+                [0.0, 1.0, 0.0],
+                [0.0, -1.0, 0.0],
+                [0.0, 0.0, 1.0],
+                [0.0, 0.0, -1.0],
+            ];
+            let p = pull_test(
+                &mut sim,
+                cfg.pull_force,
+                &dirs,
+                cfg.pull_hold,
+                cfg.pull_rest,
+                cfg.max_shift,
+                &closing,
+            )?;
+            manipulation = p.held;
+            max_backdrive = p.max_backdrive;
+        }
+    }
+    Ok(TrialRecord {
+        tool,
+        trial,
+        outcome,
+        moves,
+        in_hand,
+        manipulation,
+        guess_offset: g,
+        guess_turn_deg: turn.to_degrees(),
+        final_offset,
+        max_backdrive,
+        steps,
+    })
+}
