@@ -48,6 +48,9 @@ pub enum Command {
         /// Offer the fingertip pressures as candidate terms (beyond the paper).
         #[arg(long)]
         pressure: bool,
+        /// Offer the signed joint offsets q - q* as candidate terms (beyond the paper).
+        #[arg(long)]
+        signed: bool,
         #[arg(long)]
         config: Option<PathBuf>,
         #[arg(long)]
@@ -90,8 +93,8 @@ pub enum Command {
         seed: u64,
         #[arg(long)]
         out: PathBuf,
-        /// Variants to run besides the faithful model: rotational, multi_tool, pressure
-        /// (comma-separated; default all).
+        /// Variants to run besides the faithful model: rotational, multi_tool, pressure,
+        /// signed (comma-separated; default all).
         #[arg(long, value_delimiter = ',')]
         variants: Vec<String>,
         #[arg(long, default_value = "ability")]
@@ -179,6 +182,7 @@ pub fn run(c: Command) -> Result<()> {
         Command::Train {
             data,
             pressure,
+            signed,
             config,
             out,
         } => {
@@ -212,6 +216,7 @@ pub fn run(c: Command) -> Result<()> {
             };
             let params = ReflexParams {
                 pressure_terms: pressure,
+                signed_terms: signed,
                 ..cfg.reflex.clone()
             };
             let m = ReflexModel::train(&all, &states, joints, arrays, params, cfg.train_share)?;

@@ -246,9 +246,12 @@ pub struct PullOutcome {
 
 /// The manipulation test: a pull of `force` (N) on the tool's centre of mass along each of
 /// `directions` (world, unit), `hold` seconds each with `rest` seconds between. The tool is
-/// taken out when it shifts more than `max_shift` (m) in the palm frame.
+/// taken out when its grasp point `point` (tool frame) shifts more than `max_shift` (m) in the
+/// palm frame.
+#[allow(clippy::too_many_arguments)]
 pub fn pull_test(
     sim: &mut SimHand,
+    point: &Vector3<f64>,
     force: f64,
     directions: &[[f64; 3]],
     hold: f64,
@@ -256,7 +259,7 @@ pub fn pull_test(
     max_shift: f64,
     closing_joints: &[usize],
 ) -> Result<PullOutcome, SimError> {
-    let start = tool_in_palm(sim)?;
+    let start = tool_in_palm(sim)?.transform_point(point);
     let q0: Vec<f64> = closing_joints
         .iter()
         .map(|&m| sim.data().qpos()[sim.scene().index.motors[m].qpos])
@@ -276,8 +279,7 @@ pub fn pull_test(
                 sim.set_object_wrench([0.0; 3], [0.0; 3])?;
             }
             sim.step();
-            let now = tool_in_palm(sim)?;
-            let shift = now.translation_distance(&start);
+            let shift = (tool_in_palm(sim)?.transform_point(point) - start).norm();
             out.max_shift = out.max_shift.max(shift);
             for (&m, q) in closing_joints.iter().zip(&q0) {
                 let qm = sim.data().qpos()[sim.scene().index.motors[m].qpos];

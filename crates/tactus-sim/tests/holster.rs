@@ -76,10 +76,30 @@ fn fingers_hold_a_light_pull_and_give_way_above_their_torque() {
     ];
     let closing = [0, 1, 2, 3, 4];
     let mut sim = grasp_and_lift(&w);
-    let light = pull_test(&mut sim, 5.0, &dirs, 0.4, 0.2, 0.02, &closing).unwrap();
+    let light = pull_test(
+        &mut sim,
+        &w.seed.point,
+        5.0,
+        &dirs,
+        0.4,
+        0.2,
+        0.02,
+        &closing,
+    )
+    .unwrap();
     assert!(light.held, "{light:?}");
     let mut sim = grasp_and_lift(&w);
-    let heavy = pull_test(&mut sim, 400.0, &dirs, 0.4, 0.2, 0.02, &closing).unwrap();
+    let heavy = pull_test(
+        &mut sim,
+        &w.seed.point,
+        400.0,
+        &dirs,
+        0.4,
+        0.2,
+        0.02,
+        &closing,
+    )
+    .unwrap();
     assert!(!heavy.held, "{heavy:?}");
     assert!(
         heavy.max_backdrive > light.max_backdrive,

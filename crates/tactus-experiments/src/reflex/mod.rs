@@ -48,14 +48,17 @@ pub enum Variant {
     MultiTool,
     /// Beyond the paper: the fingertip pressures as candidate terms.
     Pressure,
+    /// Beyond the paper: the signed joint offsets as candidate terms.
+    Signed,
 }
 
 impl Variant {
-    pub const ALL: [Variant; 4] = [
+    pub const ALL: [Variant; 5] = [
         Variant::Faithful,
         Variant::Rotational,
         Variant::MultiTool,
         Variant::Pressure,
+        Variant::Signed,
     ];
 
     pub fn name(self) -> &'static str {
@@ -64,6 +67,7 @@ impl Variant {
             Variant::Rotational => "rotational",
             Variant::MultiTool => "multi_tool",
             Variant::Pressure => "pressure",
+            Variant::Signed => "signed",
         }
     }
 
@@ -260,6 +264,7 @@ pub fn train_variant(
     let spec = &w.scene.spec;
     let params = ReflexParams {
         pressure_terms: variant == Variant::Pressure,
+        signed_terms: variant == Variant::Signed,
         ..cfg.reflex.clone()
     };
     Ok(ReflexModel::train(

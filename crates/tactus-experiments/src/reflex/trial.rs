@@ -32,7 +32,7 @@ pub fn offset_pose(cfg: &ReflexConfig, palm: &Pose, t: [f64; 3], turn: f64) -> P
 /// The pose change an action asks for, in the palm frame.
 fn apply(cfg: &ReflexConfig, palm: &Pose, a: Action) -> Pose {
     match a {
-        Action::Stay => palm.clone(),
+        Action::Stay => *palm,
         Action::Translate(t) => offset_pose(cfg, palm, t, 0.0),
         Action::Rotate(r) => {
             let b = cfg.basis.map(Vector3::from);
@@ -148,8 +148,8 @@ pub fn collect(
                 State::NoContact => {
                     t[1] = -u(cfg.no_contact_range[0], cfg.no_contact_range[1]);
                 }
-                _ => match state.displacement() {
-                    Some((d, r)) => {
+                _ => {
+                    if let Some((d, r)) = state.displacement() {
                         if r.iter().any(|v| *v != 0.0) {
                             let [lo, hi] = cfg.rotation_range_deg;
                             turn = r[1].signum() * u(lo, hi).to_radians();
@@ -158,8 +158,7 @@ pub fn collect(
                             t[k] = d[k].signum() * u(cfg.offset_range[0], cfg.offset_range[1]);
                         }
                     }
-                    None => {}
-                },
+                }
             }
             let pose = offset_pose(cfg, &secure, t, turn);
             let srng = seed::stream(seed::sub_seed(run_seed, &format!("sensors:{tool}")), index);
@@ -181,6 +180,9 @@ pub fn collect(
     }
     Ok(out)
 }
+
+/// How far (m) the tool may shift in the palm during the lift and still count as in hand.
+pub const IN_HAND_SHIFT: f64 = 0.05;
 
 /// One decision of a servo run, as recorded.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -315,13 +317,18 @@ pub fn servo_trial(
             palm.position() + Vector3::new(0.0, 0.0, cfg.lift),
             palm.orientation(),
         );
+        let point = world.seed.point;
+        let grip = tool_in_palm(&sim)?.transform_point(&point);
         move_wrist(&mut sim, &palm, &up, cfg.lift_time);
         sim.step_for(cfg.hold_time);
         sim.check_stable()?;
         let tool_now = sim.object_pose()?;
         let rose = tool_now.position().z - world.tool_pose.position().z;
-        let near = tool_in_palm(&sim)?.position().norm() < 0.2;
-        in_hand = rose > 0.5 * cfg.lift && near;
+        // Out of the holster with the hand, and still where the grasp held it (not dropped,
+        // not hanging by a fingertip): its grasp point within `IN_HAND_SHIFT` of where it was
+        // in the palm.
+        let shift = (tool_in_palm(&sim)?.transform_point(&point) - grip).norm();
+        in_hand = rose > 0.5 * cfg.lift && shift < IN_HAND_SHIFT;
         if in_hand {
             let closing: Vec<usize> = world
                 .open
@@ -341,6 +348,7 @@ pub fn servo_trial(
             ];
             let p = pull_test(
                 &mut sim,
+                &point,
                 cfg.pull_force,
                 &dirs,
                 cfg.pull_hold,

@@ -36,6 +36,8 @@ pub struct ReflexParams {
     pub alpha: f64,
     /// Offer the fingertip pressures as candidate terms (beyond the paper).
     pub pressure_terms: bool,
+    /// Offer the signed joint offsets `q_j - q*_j` as candidate terms (beyond the paper).
+    pub signed_terms: bool,
     /// Ridge penalty of the fit. The paper's regression is unpenalised, but its maximum
     /// likelihood does not exist when a state is separable from the others (no_contact is:
     /// fingers closed on air are far from every reference), and Newton's method then diverges
@@ -54,6 +56,7 @@ impl Default for ReflexParams {
             step_budget: 10,
             alpha: 0.01,
             pressure_terms: false,
+            signed_terms: false,
             l2_penalty: 1e-4,
         }
     }
@@ -170,6 +173,7 @@ pub struct Decision {
 #[derive(Debug, Clone)]
 pub struct Scratch {
     d: Vec<f64>,
+    signed: Vec<f64>,
     eta: Vec<f64>,
 }
 
@@ -214,7 +218,7 @@ impl ReflexModel {
                 )));
             }
         }
-        let candidates = candidate_terms(nj, na, params.pressure_terms);
+        let candidates = candidate_terms(nj, na, params.pressure_terms, params.signed_terms);
         let cand_names: Vec<String> = candidates
             .iter()
             .map(|t| t.name(&joint_names, &array_names))
@@ -247,9 +251,10 @@ impl ReflexModel {
             let mut data = Vec::new();
             let mut y = Vec::new();
             let mut d = vec![0.0; nj];
+            let mut sg = vec![0.0; nj];
             for (r, _) in readings.iter().zip(&is_train).filter(|(_, t)| **t == train) {
-                distances(&r.reference, &r.joints, &mut d)?;
-                data.extend(candidates.iter().map(|t| t.value(&d, &r.pressure)));
+                distances(&r.reference, &r.joints, &mut d, &mut sg)?;
+                data.extend(candidates.iter().map(|t| t.value(&d, &r.pressure, &sg)));
                 y.push(states.iter().position(|s| *s == r.state).unwrap_or(0));
             }
             let n = y.len();
@@ -344,6 +349,7 @@ impl ReflexModel {
     pub fn scratch(&self) -> Scratch {
         Scratch {
             d: vec![0.0; self.joint_names.len()],
+            signed: vec![0.0; self.joint_names.len()],
             eta: vec![0.0; self.states.len()],
         }
     }
@@ -365,10 +371,10 @@ impl ReflexModel {
                 got: format!("{} arrays", pressures.len()),
             });
         }
-        distances(reference, joints, &mut scratch.d)?;
+        distances(reference, joints, &mut scratch.d, &mut scratch.signed)?;
         scratch.eta.iter_mut().for_each(|e| *e = 0.0);
         for t in &self.terms {
-            let v = t.term.value(&scratch.d, pressures);
+            let v = t.term.value(&scratch.d, pressures, &scratch.signed);
             for (e, c) in scratch.eta[1..].iter_mut().zip(&t.coef) {
                 *e += c * v;
             }
