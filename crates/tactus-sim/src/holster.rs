@@ -247,7 +247,7 @@ pub struct PullOutcome {
 /// The manipulation test: a pull of `force` (N) on the tool's centre of mass along each of
 /// `directions` (world, unit), `hold` seconds each with `rest` seconds between. The tool is
 /// taken out when its grasp point `point` (tool frame) shifts more than `max_shift` (m) in the
-/// palm frame.
+/// palm frame. The caller checks the physics afterwards ([`SimHand::check_stable`]).
 #[allow(clippy::too_many_arguments)]
 pub fn pull_test(
     sim: &mut SimHand,
@@ -295,6 +295,5 @@ pub fn pull_test(
             break;
         }
     }
-    sim.check_stable()?;
     Ok(out)
 }

@@ -113,6 +113,8 @@ pub struct ToolResult {
     /// Trials the reflex called secure within its step budget, and the mean adjustments.
     pub secure_within_budget: f64,
     pub mean_moves: f64,
+    /// Trials stopped by a physics divergence (counted as failures).
+    pub unstable: usize,
     pub practical: bool,
     /// Paper 000's figures for this tool (6 trials).
     pub paper: Option<Rates>,
@@ -345,6 +347,7 @@ pub fn summarise(
                 } else {
                     rs.iter().map(|r| r.moves as f64).sum::<f64>() / n as f64
                 },
+                unstable: rs.iter().filter(|r| r.unstable).count(),
                 practical,
                 paper,
             },

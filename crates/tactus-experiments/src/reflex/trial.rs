@@ -69,7 +69,6 @@ fn grasp_at(
     command_positions(&mut sim, &world.open, 0.0)?;
     move_wrist(&mut sim, &back, palm, cfg.approach_time);
     command_positions(&mut sim, &world.closed, cfg.close_time)?;
-    sim.check_stable()?;
     Ok(sim)
 }
 
@@ -99,6 +98,7 @@ pub fn reference_configuration(
         .to_string();
     let rng = seed::stream(seed::sub_seed(run_seed, &format!("reference:{tool}")), 0);
     let mut sim = grasp_at(world, cfg, &world.holster_guess(), rng)?;
+    sim.check_stable()?;
     let rs = readings(&mut sim, cfg.readings)?;
     let n = rs[0].joints.position.len();
     let mut q = vec![0.0; n];
@@ -163,6 +163,7 @@ pub fn collect(
             let pose = offset_pose(cfg, &secure, t, turn);
             let srng = seed::stream(seed::sub_seed(run_seed, &format!("sensors:{tool}")), index);
             let mut sim = grasp_at(world, cfg, &pose, srng)?;
+            sim.check_stable()?;
             for r in readings(&mut sim, cfg.readings)? {
                 let mut joints = vec![0.0; r.joints.position.len()];
                 let mut pressure = vec![0.0; r.tactile.arrays.len()];
@@ -225,6 +226,9 @@ pub struct TrialRecord {
     pub guess_turn_deg: f64,
     pub final_offset: [f64; 3],
     pub max_backdrive: f64,
+    /// The physics diverged during the trial (MuJoCo's bad-acceleration warning): the trial
+    /// stopped there and counts as a failure.
+    pub unstable: bool,
     pub steps: Vec<Step>,
 }
 
@@ -268,6 +272,7 @@ pub fn servo_trial(
         trial as u64,
     );
     let mut sim = grasp_at(world, cfg, &palm, srng)?;
+    let mut unstable = sim.check_stable().is_err();
     let nj = sim.spec().joints.len();
     let na = sim.spec().tactile.len();
     let mut joints = vec![0.0; nj];
@@ -278,7 +283,7 @@ pub fn servo_trial(
     let mut steps = Vec::new();
     let mut outcome = Outcome::BudgetExceeded;
     let mut moves = 0;
-    loop {
+    while !unstable {
         sim.read(&mut reading).map_err(SimError::from)?;
         reflex_inputs(&reading, &mut joints, &mut pressures);
         let (state, secure, action) =
@@ -306,13 +311,13 @@ pub fn servo_trial(
         move_wrist(&mut sim, &palm, &next, cfg.move_time);
         palm = next;
         command_positions(&mut sim, &world.closed, cfg.close_time)?;
-        sim.check_stable()?;
+        unstable = sim.check_stable().is_err();
     }
     let final_offset = basis_offset(cfg, &secure_pose, &palm);
     let mut in_hand = false;
     let mut manipulation = false;
     let mut max_backdrive = 0.0;
-    if outcome == Outcome::Secure {
+    if outcome == Outcome::Secure && !unstable {
         let up = Pose::new(
             palm.position() + Vector3::new(0.0, 0.0, cfg.lift),
             palm.orientation(),
@@ -321,14 +326,14 @@ pub fn servo_trial(
         let grip = tool_in_palm(&sim)?.transform_point(&point);
         move_wrist(&mut sim, &palm, &up, cfg.lift_time);
         sim.step_for(cfg.hold_time);
-        sim.check_stable()?;
+        unstable = sim.check_stable().is_err();
         let tool_now = sim.object_pose()?;
         let rose = tool_now.position().z - world.tool_pose.position().z;
         // Out of the holster with the hand, and still where the grasp held it (not dropped,
         // not hanging by a fingertip): its grasp point within `IN_HAND_SHIFT` of where it was
         // in the palm.
         let shift = (tool_in_palm(&sim)?.transform_point(&point) - grip).norm();
-        in_hand = rose > 0.5 * cfg.lift && shift < IN_HAND_SHIFT;
+        in_hand = !unstable && rose > 0.5 * cfg.lift && shift < IN_HAND_SHIFT;
         if in_hand {
             let closing: Vec<usize> = world
                 .open
@@ -356,7 +361,8 @@ pub fn servo_trial(
                 cfg.max_shift,
                 &closing,
             )?;
-            manipulation = p.held;
+            unstable = sim.check_stable().is_err();
+            manipulation = p.held && !unstable;
             max_backdrive = p.max_backdrive;
         }
     }
@@ -371,6 +377,7 @@ pub fn servo_trial(
         guess_turn_deg: turn.to_degrees(),
         final_offset,
         max_backdrive,
+        unstable,
         steps,
     })
 }
