@@ -169,3 +169,28 @@ impl ReflexConfig {
         Ok(())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_shipped_file_is_the_defaults_and_bad_values_are_named() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../configs/reflex.toml");
+        let text = std::fs::read_to_string(path).unwrap();
+        let c: ReflexConfig = toml::from_str(&text).unwrap();
+        assert_eq!(c, ReflexConfig::default());
+        c.validate().unwrap();
+        let bad = ReflexConfig {
+            pull_force: -1.0,
+            ..ReflexConfig::default()
+        };
+        assert!(
+            bad.validate()
+                .unwrap_err()
+                .to_string()
+                .contains("pull_force")
+        );
+        assert!(toml::from_str::<ReflexConfig>("pull_forse = 3.0").is_err());
+    }
+}
