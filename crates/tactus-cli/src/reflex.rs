@@ -19,8 +19,8 @@ use crate::config;
 #[derive(Debug, Subcommand)]
 pub enum Command {
     /// Collect section IV-B's training data for one tool: its reference secure configuration,
-    /// then for each state PLACEMENTS placements of the hand in that state, READINGS noisy
-    /// readings each (the paper: 10 and 10), written as JSON.
+    /// then for each state `placements` placements of the hand in that state and `readings`
+    /// noisy readings at each (configuration keys; the paper's 10 and 10), written as JSON.
     Collect {
         /// Tool (a catalog object with a [holster] section).
         #[arg(long, default_value = "drill")]
