@@ -182,6 +182,12 @@ pub fn collect(
     Ok(out)
 }
 
+/// Whether the physics diverged since simulated time `since`: MuJoCo's bad-acceleration
+/// warning, or its automatic reset after one (which sets the time back to 0).
+fn diverged(sim: &SimHand, since: f64) -> bool {
+    sim.check_stable().is_err() || sim.time() < since
+}
+
 /// How far (m) the tool may shift in the palm during the lift and still count as in hand.
 pub const IN_HAND_SHIFT: f64 = 0.05;
 
@@ -272,7 +278,7 @@ pub fn servo_trial(
         trial as u64,
     );
     let mut sim = grasp_at(world, cfg, &palm, srng)?;
-    let mut unstable = sim.check_stable().is_err();
+    let mut unstable = diverged(&sim, cfg.approach_time);
     let nj = sim.spec().joints.len();
     let na = sim.spec().tactile.len();
     let mut joints = vec![0.0; nj];
@@ -306,12 +312,13 @@ pub fn servo_trial(
         }
         moves += 1;
         // Open, move the arm by the action, close again.
+        let t0 = sim.time();
         command_positions(&mut sim, &world.open, cfg.open_time)?;
         let next = apply(cfg, &palm, action);
         move_wrist(&mut sim, &palm, &next, cfg.move_time);
         palm = next;
         command_positions(&mut sim, &world.closed, cfg.close_time)?;
-        unstable = sim.check_stable().is_err();
+        unstable = diverged(&sim, t0);
     }
     let final_offset = basis_offset(cfg, &secure_pose, &palm);
     let mut in_hand = false;
@@ -324,9 +331,10 @@ pub fn servo_trial(
         );
         let point = world.seed.point;
         let grip = tool_in_palm(&sim)?.transform_point(&point);
+        let t0 = sim.time();
         move_wrist(&mut sim, &palm, &up, cfg.lift_time);
         sim.step_for(cfg.hold_time);
-        unstable = sim.check_stable().is_err();
+        unstable = diverged(&sim, t0);
         let tool_now = sim.object_pose()?;
         let rose = tool_now.position().z - world.tool_pose.position().z;
         // Out of the holster with the hand, and still where the grasp held it (not dropped,
@@ -351,6 +359,7 @@ pub fn servo_trial(
                 [0.0, 0.0, 1.0],
                 [0.0, 0.0, -1.0],
             ];
+            let t0 = sim.time();
             let p = pull_test(
                 &mut sim,
                 &point,
@@ -361,7 +370,7 @@ pub fn servo_trial(
                 cfg.max_shift,
                 &closing,
             )?;
-            unstable = sim.check_stable().is_err();
+            unstable = diverged(&sim, t0);
             manipulation = p.held && !unstable;
             max_backdrive = p.max_backdrive;
         }
