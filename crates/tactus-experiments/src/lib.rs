@@ -9,6 +9,7 @@ pub mod demo;
 pub mod error;
 pub mod pictures;
 pub mod progress;
+pub mod reflex;
 pub mod stability;
 pub mod world;
 
