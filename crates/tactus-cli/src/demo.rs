@@ -50,6 +50,9 @@ pub fn run(args: Args) -> Result<()> {
     let stability = tactus_experiments::stability::demo(&ctx)?;
     tactus_report::stability::section(&mut report, &stability, out)?;
     print_last(&report);
+    let reflex = tactus_experiments::reflex::demo(&ctx)?;
+    tactus_report::reflex::section(&mut report, &reflex.result)?;
+    print_last(&report);
     let path = report.write(&args.out)?;
     println!(
         "report: {} ({:.0} s)",

@@ -5,12 +5,13 @@
 //! - the self-contained HTML report ([`Report`]) and, beside it, each section's numbers as
 //!   JSON (`<out>/<section>.json`), so a script reads results without parsing text.
 //!
-//! [`world`], [`stability`] and [`control`] present each part of the demo; each has a
+//! [`world`], [`stability`], [`control`] and [`reflex`] present each part of the demo; each has a
 //! `section` function that adds that part's section to a report.
 pub mod control;
 pub mod error;
 mod html;
 pub mod plot;
+pub mod reflex;
 pub mod stability;
 mod table;
 pub mod world;

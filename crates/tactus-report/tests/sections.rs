@@ -270,3 +270,100 @@ fn the_world_section_tables_each_dataset() {
     assert_eq!(groups.len(), summary.groups.len());
     assert_eq!(v["datasets"][0]["summary"]["total"]["trials"], 24);
 }
+
+#[test]
+fn the_reflex_section_shows_table_i_beside_the_papers_figures() {
+    use std::collections::BTreeMap;
+    use tactus_experiments::reflex::{Rates, ReflexResult, ToolResult, VariantResult};
+    let tool = |ih: f64, mp: f64, paper: Option<(f64, f64)>| ToolResult {
+        in_hand: ih,
+        manipulation: mp,
+        trials: 6,
+        in_hand_ci: [0.3, 0.9],
+        manipulation_ci: [0.2, 0.8],
+        secure_within_budget: 0.5,
+        mean_moves: 2.5,
+        unstable: 0,
+        practical: true,
+        paper: paper.map(|(a, b)| Rates {
+            in_hand: a,
+            manipulation: b,
+        }),
+    };
+    let variant = |mp: f64, acc: f64| VariantResult {
+        tools: BTreeMap::from([
+            ("drill".to_string(), tool(0.5, mp, Some((1.0, 1.0)))),
+            ("level".to_string(), tool(0.25, 0.25, Some((0.83, 0.67)))),
+        ]),
+        total: Rates {
+            in_hand: 0.4,
+            manipulation: 0.3,
+        },
+        practical_total: Rates {
+            in_hand: 0.45,
+            manipulation: mp,
+        },
+        state_accuracy: acc,
+        terms: vec!["d_index".into()],
+        llr_pvalue: 1e-9,
+        training_tools: vec!["drill".into()],
+    };
+    let faithful = variant(0.35, 0.8);
+    let pressure = variant(0.41, 0.917);
+    let r = ReflexResult {
+        seed: 1,
+        trials_per_tool: 6,
+        pull_force: 20.0,
+        tools: faithful.tools.clone(),
+        total: faithful.total.clone(),
+        practical_total: faithful.practical_total.clone(),
+        state_accuracy: 0.8,
+        terms: faithful.terms.clone(),
+        paper_terms: vec!["d_index*d_pinky".into(), "d_middle*d_pinky".into()],
+        paper_state_accuracy: 0.89,
+        paper_total: Rates {
+            in_hand: 0.98,
+            manipulation: 0.6,
+        },
+        paper_practical_total: Rates {
+            in_hand: 0.97,
+            manipulation: 0.73,
+        },
+        variants: BTreeMap::from([
+            ("faithful".to_string(), faithful),
+            ("pressure".to_string(), pressure),
+        ]),
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let mut report = Report::new("reflex");
+    tactus_report::reflex::section(&mut report, &r).unwrap();
+    // The totals and one Table I per model.
+    assert_eq!(report.sections()[0].tables().count(), 3);
+    report.write(dir.path()).unwrap();
+    let html = std::fs::read_to_string(dir.path().join("report.html")).unwrap();
+    let summary = &html[html.find("id=\"summary\"").unwrap()..];
+    // The headline: paper 73%, faithful 35%, the best variant (pressure) 41%.
+    assert!(summary.contains(">73%<") && summary.contains(">35%<") && summary.contains(">41%<"));
+    assert!(summary.contains("improved: pressure"), "{summary}");
+    let v = json(
+        &dir.path()
+            .join(Report::results_file(report.sections()[0].heading())),
+    );
+    let t = tables(&v);
+    let (_, totals) = &t[0];
+    assert_eq!(totals.len(), 2);
+    let practical = &totals[0][5]["compared"];
+    assert_eq!(
+        practical["ours"]["percent"]["fraction"].as_f64(),
+        Some(0.35)
+    );
+    assert_eq!(
+        practical["paper"]["percent"]["fraction"].as_f64(),
+        Some(0.73)
+    );
+    // The variant rows carry no paper figure: the paper ran the faithful model only.
+    assert!(totals[1][5]["compared"]["paper"].is_null());
+    let (title, drill) = &t[1];
+    assert!(title.contains("faithful"), "{title}");
+    assert_eq!(drill[0][0]["text"], "drill");
+}

@@ -448,8 +448,7 @@ pub fn run(
 pub fn write(run: &ReflexRun, dir: &Path) -> Result<(), ExperimentError> {
     std::fs::create_dir_all(dir).map_err(|e| ExperimentError::io(dir, e))?;
     let put = |name: &str, text: String| {
-        let p = dir.join(name);
-        std::fs::write(&p, text).map_err(|e| ExperimentError::io(&p, e))
+        Ok::<(), ExperimentError>(tactus_io::atomic::write(&dir.join(name), text.as_bytes())?)
     };
     let json = |v: &dyn erased::Json| v.to_json();
     put("reflex.json", json(&run.result))?;
@@ -472,4 +471,35 @@ mod erased {
             serde_json::to_string_pretty(self).unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}"))
         }
     }
+}
+
+/// Trials per tool and the variants of the demo and of the full run: Table I's own 6 trials
+/// with the faithful model and the pressure-term variant (the one that helps most), or the
+/// issue's 50 with every variant.
+pub fn demo_budget(budget: crate::demo::Budget) -> (usize, Vec<Variant>) {
+    match budget {
+        crate::demo::Budget::Reduced => (6, vec![Variant::Faithful, Variant::Pressure]),
+        crate::demo::Budget::Full => (50, Variant::ALL.to_vec()),
+    }
+}
+
+/// Paper 000's part of the demo: Table I on the Ability hand (the built-in `ability`) with the
+/// default configuration, written as `reflex.json`, `reflex_trials.json` and the models into
+/// the demo's directory.
+pub fn demo(ctx: &crate::demo::DemoContext) -> Result<ReflexRun, ExperimentError> {
+    let hand = HandModel::resolve("ability")?;
+    let (trials, variants) = demo_budget(ctx.budget);
+    ctx.progress.start("paper 000: the grasp reflex", 1);
+    let run = run(
+        &hand,
+        ctx.catalog,
+        &ReflexConfig::default(),
+        &variants,
+        trials,
+        ctx.seed,
+    );
+    ctx.progress.finish();
+    let run = run?;
+    write(&run, &ctx.out)?;
+    Ok(run)
 }
