@@ -114,6 +114,22 @@ impl DatasetMeta {
     }
 
     /// Whether records of `other` can join a dataset with this metadata, or why not.
+    /// Takes in the world fingerprints of `other`, the metadata of the file `path` that is
+    /// joined to this dataset, after checking that it comes from the same collection (an error
+    /// naming `path` otherwise). Objects collected before keep their fingerprints.
+    fn absorb(&mut self, other: &DatasetMeta, path: &Path) -> Result<(), IoError> {
+        other
+            .check_compatible(self)
+            .map_err(|why| IoError::Incompatible {
+                path: path.to_path_buf(),
+                why,
+            })?;
+        for (k, v) in &other.world {
+            self.world.entry(k.clone()).or_insert_with(|| v.clone());
+        }
+        Ok(())
+    }
+
     fn check_compatible(&self, other: &DatasetMeta) -> Result<(), String> {
         let same = self.schema_version == other.schema_version
             && self.hand == other.hand
@@ -591,16 +607,7 @@ impl IncrementalWriter {
         sources.extend(part_list);
         for file in &sources {
             let d = read(file)?;
-            d.meta
-                .check_compatible(&meta)
-                .map_err(|why| IoError::Incompatible {
-                    path: file.clone(),
-                    why,
-                })?;
-            // Objects collected before keep their fingerprints in the merged file.
-            for (k, v) in d.meta.world {
-                meta.world.entry(k).or_insert(v);
-            }
+            meta.absorb(&d.meta, file)?;
             done.extend(d.records.iter().map(key));
         }
         Ok(Self {
@@ -762,17 +769,7 @@ pub fn merge_shards(out: &Path, shards: &[PathBuf]) -> Result<Merged, IoError> {
                 ),
             ));
         }
-        strip(&d.meta)
-            .check_compatible(&meta)
-            .map_err(|why| IoError::Incompatible {
-                path: path.clone(),
-                why: format!("{why}, unlike {}", first_path.display()),
-            })?;
-        for (key, value) in &d.meta.world {
-            meta.world
-                .entry(key.clone())
-                .or_insert_with(|| value.clone());
-        }
+        meta.absorb(&strip(&d.meta), path)?;
     }
     if read_shards.len() != n {
         return Err(content_err(
@@ -829,24 +826,19 @@ pub fn read_collected(path: &Path) -> Result<Collected, IoError> {
             ),
         ));
     };
-    let mut meta = read(first)?.meta;
+    let first = read(first)?;
+    let mut meta = first.meta;
+    let mut records = first.records;
     for file in &sources[1..] {
         let d = read(file)?;
-        d.meta
-            .check_compatible(&meta)
-            .map_err(|why| IoError::Incompatible {
-                path: file.clone(),
-                why,
-            })?;
-        for (k, v) in d.meta.world {
-            meta.world.entry(k).or_insert(v);
-        }
+        meta.absorb(&d.meta, file)?;
+        records.extend(d.records);
     }
     let parts = sources.len() - usize::from(path.exists());
     Ok(Collected {
         data: Dataset {
             meta,
-            records: merged_records(&sources)?,
+            records: ordered(records),
         },
         parts,
     })
