@@ -7,8 +7,9 @@ use anyhow::{Context, Result, bail};
 use clap::{Args as ClapArgs, Subcommand, ValueEnum};
 use tactus_experiments::stability::source::{self, Source};
 use tactus_grasp::stability::{
-    GridPoint, MODEL_KIND, MODEL_SCHEMA_VERSION, StabilityCv, StabilityModel, StabilityParams,
-    Variant, baselines, cross_validate_in, folds_for, nested_cross_validate, train,
+    BaselineReport, GridPoint, MODEL_KIND, MODEL_SCHEMA_VERSION, StabilityCv, StabilityModel,
+    StabilityParams, Variant, baselines, cross_validate_in, folds_for, nested_cross_validate,
+    train,
 };
 use tactus_io::model::{load_json, save_json};
 
@@ -27,6 +28,10 @@ pub enum Command {
         /// Costs the grid search once per outer fold.
         #[arg(long)]
         nested: bool,
+        /// Also write the results as JSON here: the run (command, seed, version), every grid
+        /// point's scores, the chosen point, the baselines and the nested estimate.
+        #[arg(long)]
+        json: Option<PathBuf>,
     },
     /// Train a model on all of the data and save it as JSON. The grid point is the best of
     /// cross-validation unless --sigma-t and --c are given.
@@ -179,14 +184,29 @@ impl DataArgs {
 
 pub fn run(command: Command) -> Result<()> {
     match command {
-        Command::Cv { data, nested } => {
+        Command::Cv { data, nested, json } => {
             let params = data.params()?;
             let set = source::load(&data.source()?, &params)?;
             let folds = folds_for(&set, &params)?;
-            let cv = cv_in(&set, &folds, &params)?;
+            let (cv, baselines) = cv_in(&set, &folds, &params)?;
             print!("{}", grid_matrix(&cv));
-            if nested {
-                print!("{}", nested_cross_validate(&set, &folds, &params)?);
+            let nested = if nested {
+                let n = nested_cross_validate(&set, &folds, &params)?;
+                print!("{n}");
+                Some(n)
+            } else {
+                None
+            };
+            if let Some(path) = json {
+                let results = serde_json::json!({
+                    "run": tactus_report::Run::this_process(params.seed),
+                    "cv": cv,
+                    "baselines": baselines,
+                    "nested": nested,
+                });
+                let text = serde_json::to_vec_pretty(&results)?;
+                tactus_io::atomic::write(&path, &text)?;
+                println!("wrote {}", path.display());
             }
         }
         Command::Train {
@@ -257,20 +277,21 @@ fn default_out(data: &Path) -> PathBuf {
 
 /// KLR's grid search and the baselines in the same folds, both printed.
 fn cv(set: &tactus_grasp::stability::Dataset, params: &StabilityParams) -> Result<StabilityCv> {
-    cv_in(set, &folds_for(set, params)?, params)
+    Ok(cv_in(set, &folds_for(set, params)?, params)?.0)
 }
 
-/// [`cv`] in given folds.
+/// [`cv`] in given folds, with the baselines in the same folds (both printed).
 fn cv_in(
     set: &tactus_grasp::stability::Dataset,
     folds: &[tactus_learn::validate::Fold],
     params: &StabilityParams,
-) -> Result<StabilityCv> {
+) -> Result<(StabilityCv, BaselineReport)> {
     let cv = cross_validate_in(set, folds, params)?;
     print!("{cv}");
     println!("  baselines in the same folds:");
-    print!("{}", baselines(set, folds, params)?);
-    Ok(cv)
+    let b = baselines(set, folds, params)?;
+    print!("{b}");
+    Ok((cv, b))
 }
 
 /// Pooled CV accuracy of every grid point: a row per (sigma_t, sigma_a), a column per c.

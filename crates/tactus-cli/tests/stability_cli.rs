@@ -218,9 +218,10 @@ fn mixed_table_grouped_and_nested() {
         "--config",
         cfg.to_str().unwrap(),
     ];
-    // Stratified outer folds, nested.
+    // Stratified outer folds, nested, the results also as JSON.
+    let json = dir.path().join("cv.json");
     let mut args = base.to_vec();
-    args.push("--nested");
+    args.extend(["--nested", "--json", json.to_str().unwrap()]);
     let cv = tactus(&args);
     let (out, err) = text(&cv);
     assert!(cv.status.success(), "{err}");
@@ -249,6 +250,19 @@ fn mixed_table_grouped_and_nested() {
     };
     let nested_acc = pct(nested, "nested accuracy");
     assert!(nested_acc > 60.0 && nested_acc <= 100.0, "{nested}");
+    // The JSON holds the same figures: the nested accuracy as printed, every grid point.
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(v["run"]["seed"].as_u64(), Some(1), "{v}");
+    assert_eq!(v["cv"]["search"]["points"].as_array().unwrap().len(), 4);
+    let nested_json = v["nested"]["pooled"]["accuracy"]
+        .as_f64()
+        .expect("nested pooled accuracy");
+    assert!(
+        (100.0 * nested_json - nested_acc).abs() < 0.06,
+        "{nested_json} vs {nested}"
+    );
+    assert!(v["baselines"].is_object());
     // Without --nested there is no nested line; the same seed gives the same figures.
     let plain = tactus(&base);
     let (plain_out, _) = text(&plain);
