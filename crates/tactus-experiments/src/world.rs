@@ -69,14 +69,15 @@ pub fn demo(ctx: &DemoContext) -> Result<WorldResults, ExperimentError> {
     let sdh = "sdh";
     let mix = |title: &str, file: &str, params: CollectionParams, counts: Vec<(String, usize)>| {
         let (data, collection) = ctx.dataset(file, &params, &counts)?;
-        Ok::<_, ExperimentError>(DatasetMix {
+        let mix = DatasetMix {
             title: title.into(),
             file: file.into(),
             params,
             counts,
             summary: summarize(&data),
             collection,
-        })
+        };
+        Ok::<_, ExperimentError>((mix, data))
     };
     let box_obj = ctx.catalog.get("box")?;
     let edge = Protocol::Edge {
@@ -85,27 +86,29 @@ pub fn demo(ctx: &DemoContext) -> Result<WorldResults, ExperimentError> {
     };
     let mut list002: Vec<(String, usize)> = counts(&PAPER_002_TRAINING);
     list002.extend(counts(&PAPER_002_NOVEL));
+    let (d001_mix, d001) = mix(
+        "Paper 001 IV-A: exploration around the seed grasps",
+        FILE_001,
+        ctx.params(sdh, Protocol::Explore),
+        counts(&PAPER_001),
+    )?;
     let datasets = vec![
-        mix(
-            "Paper 001 IV-A: exploration around the seed grasps",
-            FILE_001,
-            ctx.params(sdh, Protocol::Explore),
-            counts(&PAPER_001),
-        )?,
+        d001_mix,
         mix(
             "Paper 001 IV-B: the box's top edge, middle to extremity",
             FILE_001_EDGE,
             ctx.params(sdh, edge),
             vec![("box".into(), 50)],
-        )?,
+        )?
+        .0,
         mix(
             "Paper 002 V: training and novel objects",
             FILE_002,
             ctx.params(sdh, Protocol::Explore),
             list002,
-        )?,
+        )?
+        .0,
     ];
-    let d001 = tactus_io::dataset::read(&ctx.path(FILE_001))?;
     let objects: Vec<&str> = PAPER_001.iter().map(|(o, _)| *o).collect();
     let pictures = grasp_pictures(
         ctx.catalog,

@@ -468,15 +468,11 @@ impl Report {
                 }
                 _ => Vec::new(),
             };
-            {
-                for file in files {
-                    if !file.is_file() {
-                        return Err(ReportError::Report {
-                            title: self.title.clone(),
-                            reason: format!("figure file {} does not exist", file.display()),
-                        });
-                    }
-                }
+            if let Some(file) = files.into_iter().find(|f| !f.is_file()) {
+                return Err(ReportError::Report {
+                    title: self.title.clone(),
+                    reason: format!("figure file {} does not exist", file.display()),
+                });
             }
         }
         let html = self.to_html(dir)?;
@@ -485,9 +481,7 @@ impl Report {
         tactus_io::atomic::write(&path, html.as_bytes())?;
         Ok(path)
     }
-}
 
-impl Report {
     /// Writes each section's results file, `<dir>/<section>.json` (see
     /// [`Report::results_file`]), creating `dir` if needed; returns their paths. [`Report::write`]
     /// does this beside the HTML; a command that prints its tables writes only these.

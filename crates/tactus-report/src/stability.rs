@@ -349,9 +349,12 @@ pub fn section(report: &mut Report, r: &StabilityResults, out: &Path) -> Result<
         });
     }
     if let Some(klr) = r.cross_object.scores.first() {
-        let peer = r.cross_object.scores[2..]
+        // The best baseline: neither KLR model nor the majority class.
+        let peer = r
+            .cross_object
+            .scores
             .iter()
-            .filter(|s| s.model != "majority class")
+            .filter(|s| !s.model.starts_with("KLR") && s.model != "majority class")
             .max_by(|a, b| a.novel.accuracy.total_cmp(&b.novel.accuracy));
         s.headline(Headline {
             figure: "One model, paper 002's novel objects (never seen)".into(),
