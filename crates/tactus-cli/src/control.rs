@@ -95,6 +95,34 @@ pub enum Command {
         #[arg(long, default_value = "out/control")]
         out: PathBuf,
     },
+    /// The fault table: every fault class of configs/faults.toml (a sensor stuck at maximum, a
+    /// dead finger, a motor losing power, lost, stale, spiking, NaN and late samples, a drifting
+    /// sensor, a stuck or noisy accelerometer) injected while the hand closes, lifts and holds,
+    /// and places, on each object, with the improved controller and its fault monitor; and as
+    /// many fault-free trials, whose reports are false alarms.
+    ///
+    /// Writes DIR/faults.csv and DIR/faults.json (per fault and phase: detected share, median
+    /// detection delay in sensor cycles, dropped, crushed, safe-state share) and prints the
+    /// tables.
+    Faults {
+        /// Trials per object, fault and phase (and fault-free trials per object).
+        #[arg(long, default_value_t = 5)]
+        trials: usize,
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// The faults and objects (TOML, the layout of configs/faults.toml).
+        #[arg(long)]
+        faults: Option<PathBuf>,
+        /// Scenario configuration (TOML).
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// Controller configuration replacing the improved controller's (its [monitor] table
+        /// sets the rules).
+        #[arg(long)]
+        controller_config: Option<PathBuf>,
+        #[arg(long, default_value = "out/faults")]
+        out: PathBuf,
+    },
     /// Rerun the filters on a recording and plot them (paper 003 Fig. 3.1 and 3.2 analogues),
     /// with contact, release and touch-down events marked. Writes <out>_lowpass.{svg,png}
     /// and <out>_highpass.{svg,png}.
@@ -176,7 +204,76 @@ pub fn run(command: Command) -> Result<()> {
             out,
         } => replay(&recording, lowpass, highpass, rate, finger, out),
         Command::Experiments { seed, out } => experiments(seed, &out),
+        Command::Faults {
+            trials,
+            seed,
+            faults,
+            config,
+            controller_config,
+            out,
+        } => fault_table(
+            trials,
+            seed,
+            faults.as_deref(),
+            config.as_deref(),
+            controller_config.as_deref(),
+            &out,
+        ),
     }
+}
+
+fn fault_table(
+    trials: usize,
+    seed: u64,
+    faults_path: Option<&Path>,
+    config_path: Option<&Path>,
+    controller_path: Option<&Path>,
+    out: &Path,
+) -> Result<()> {
+    if trials == 0 {
+        bail!("--trials must be at least 1");
+    }
+    let cfg = scenario(config_path)?;
+    let faults = match faults_path {
+        Some(p) => {
+            let text = std::fs::read_to_string(p)
+                .with_context(|| format!("cannot read {}", p.display()))?;
+            control::faults::FaultsConfig::from_toml(&text, &p.display().to_string())?
+        }
+        None => control::faults::FaultsConfig::default(),
+    };
+    let controller = match controller_path {
+        Some(p) => controller_file(p, cfg.sensor_rate_hz)?,
+        None => ControllerKind::Improved.config(cfg.sensor_rate_hz),
+    };
+    let catalog = Catalog::default_catalog()?;
+    let started = std::time::Instant::now();
+    let r = control::faults::run(
+        &catalog,
+        &cfg,
+        &faults,
+        &controller,
+        trials,
+        seed,
+        &Bars::default(),
+    )?;
+    let [csv, json] = tactus_report::faults::write(out, &r)?;
+    print_table(&tactus_report::faults::faults_table(
+        &tactus_report::faults::title(&r),
+        &r.rows,
+    )?);
+    print_table(&tactus_report::faults::false_alarm_table(
+        "False alarms on fault-free trials",
+        &r.false_alarms,
+    )?);
+    println!(
+        "{} trials in {:.0} s; wrote {} and {}",
+        r.results.len(),
+        started.elapsed().as_secs_f64(),
+        csv.display(),
+        json.display()
+    );
+    Ok(())
 }
 
 /// A controller configuration file, for a hand sampled at `rate_hz`.

@@ -257,6 +257,14 @@ pub trait Hand {
     /// Sends a command to the motors. The hand validates it against its spec: wrong length and
     /// non-finite values are errors, out-of-range values are clamped.
     fn command(&mut self, command: &HandCommand) -> Result<(), CoreError>;
+
+    /// The host's clock (s, on the origin of [`HandReading::time`]) at which the newest
+    /// reading is being used, when the hand knows it: a real driver stamps arrivals on the
+    /// host's monotonic clock, a simulation knows its own time. A reading older than its
+    /// latency can be noticed only against it. `None`: the hand keeps no such clock.
+    fn clock(&self) -> Option<f64> {
+        None
+    }
 }
 
 #[cfg(test)]

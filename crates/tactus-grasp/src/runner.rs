@@ -333,6 +333,9 @@ impl Runner {
             self.stop = true;
         }
         hand.read(&mut self.reading)?;
+        if let Some(now) = hand.clock() {
+            self.controller.set_clock(now);
+        }
         self.controller.step(&self.reading, &mut self.command)?;
         hand.command(&self.command)?;
         let events = self.controller.events();

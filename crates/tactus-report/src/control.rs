@@ -165,7 +165,7 @@ pub fn section(report: &mut Report, r: &ControlResults, out: &Path) -> Result<()
          beside them is a layout of their pressures, slip cue, phases and events (import it from \
          Foxglove's layout menu)."
     ));
-    Ok(())
+    crate::faults::section(s, &r.faults, out)
 }
 
 /// Where the trials went wrong, one row per object and controller: how many picked objects
@@ -363,6 +363,10 @@ pub fn trials_csv(results: &[TrialMetrics]) -> Result<String, ReportError> {
         "final_phase",
         "success",
         "failure",
+        "fault_class",
+        "fault_phase",
+        "fault_response",
+        "fault_time_s",
     ]
     .map(String::from);
     let lines = results.iter().map(|t| {
@@ -393,6 +397,12 @@ pub fn trials_csv(results: &[TrialMetrics]) -> Result<String, ReportError> {
             t.final_phase.name().to_string(),
             t.success().to_string(),
             t.failure.clone().unwrap_or_default(),
+            t.fault.map_or("", |f| f.class.name()).to_string(),
+            t.fault.map_or("", |f| f.phase.name()).to_string(),
+            t.fault.map_or(String::new(), |f| {
+                format!("{:?}", f.response).to_lowercase()
+            }),
+            opt(t.fault.map(|f| f.time)),
         ]
     });
     Ok(tactus_io::csv::to_string(&header, lines)?)

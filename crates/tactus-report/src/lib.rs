@@ -10,6 +10,7 @@
 pub mod control;
 pub mod correction;
 pub mod error;
+pub mod faults;
 mod html;
 pub mod lfd;
 pub mod plot;

@@ -279,6 +279,18 @@ impl<H: Hand> Faulty<H> {
         &self.plan
     }
 
+    /// Starts fault `k` of the plan at hand time `start` (an experiment that injects a fault
+    /// when its script reaches a stage); `false` when the plan has no fault `k`.
+    pub fn start_fault(&mut self, k: usize, start: f64) -> bool {
+        match self.plan.faults.get_mut(k) {
+            Some(f) if start.is_finite() => {
+                f.start = start.max(0.0);
+                true
+            }
+            _ => false,
+        }
+    }
+
     /// Keeps `reading` in the ring of past readings and replaces it with the newest one at
     /// least `seconds` old (the oldest kept while the ring is filling).
     fn delay(&mut self, reading: &mut HandReading, seconds: f64) {
@@ -432,6 +444,10 @@ impl<H: Hand> Hand for Faulty<H> {
             }
         }
         self.inner.command(&self.command)
+    }
+
+    fn clock(&self) -> Option<f64> {
+        self.inner.clock()
     }
 }
 

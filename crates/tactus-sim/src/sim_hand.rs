@@ -87,6 +87,9 @@ pub struct SimHand {
     wrist: Option<WristLaw>,
     /// Largest contact normal force since the last reset (N).
     peak_contact: f64,
+    /// The accelerometer's reading through its own low-pass filter (when its description
+    /// gives a bandwidth), stepped with the physics.
+    accel_lp: Option<[f64; 3]>,
 }
 
 impl SimHand {
@@ -114,6 +117,7 @@ impl SimHand {
             rng: ChaCha8Rng::seed_from_u64(0),
             wrist: None,
             peak_contact: 0.0,
+            accel_lp: None,
         }
     }
 
@@ -304,6 +308,7 @@ impl SimHand {
                     &mut self.reader,
                     self.sensors,
                     &mut self.rng,
+                    self.accel_lp,
                     target,
                 );
             }
@@ -348,6 +353,7 @@ impl SimHand {
         self.command = HandCommand::for_spec(&self.scene.spec);
         self.targets.iter_mut().for_each(|t| *t = 0.0);
         self.peak_contact = 0.0;
+        self.accel_lp = None;
         if let Some(s) = self.sampler.as_mut() {
             s.valid = false;
             s.next = 0.0;
@@ -450,9 +456,33 @@ impl SimHand {
         for i in 0..self.data.contact().len() {
             self.peak_contact = self.peak_contact.max(self.data.contact_force(i)[0]);
         }
+        self.filter_accelerometer(dt);
         if self.sampler.is_some() {
             self.sample_if_due();
         }
+    }
+
+    /// One physics step of the accelerometer's first-order low-pass (its bandwidth, from the
+    /// hand's description): what the sensor's own filter leaves of the contact chatter a stiff
+    /// simulation has at its step rate.
+    fn filter_accelerometer(&mut self, dt: f64) {
+        let (Some(adr), Some(b)) = (
+            self.scene.index.accelerometer,
+            self.scene
+                .hand
+                .accelerometer
+                .as_ref()
+                .and_then(|a| a.bandwidth_hz),
+        ) else {
+            return;
+        };
+        let s = &self.data.sensordata()[adr..adr + 3];
+        let x = [s[0], s[1], s[2]];
+        let alpha = 1.0 - (-std::f64::consts::TAU * b * dt).exp();
+        self.accel_lp = Some(match self.accel_lp {
+            Some(y) => [0, 1, 2].map(|i| y[i] + alpha * (x[i] - y[i])),
+            None => x,
+        });
     }
 
     /// Advances the physics by `seconds` (rounded to whole steps).
@@ -659,6 +689,7 @@ fn read_live(
     reader: &mut TactileReader,
     sensors: Sensors,
     rng: &mut ChaCha8Rng,
+    filtered_accel: Option<[f64; 3]>,
     reading: &mut HandReading,
 ) {
     let idx = &scene.index;
@@ -705,11 +736,21 @@ fn read_live(
     }
     if let (Some(adr), Some(imu)) = (idx.accelerometer, reading.imu.as_mut()) {
         let s = &data.sensordata()[adr..adr + 3];
-        imu.linear_acceleration = [s[0], s[1], s[2]];
-        let noise = scene.hand.accelerometer.as_ref().map_or(0.0, |a| a.noise);
+        let model = scene.hand.accelerometer.as_ref();
+        imu.linear_acceleration = match filtered_accel {
+            Some(a) if real => a,
+            _ => [s[0], s[1], s[2]],
+        };
+        let noise = model.map_or(0.0, |a| a.noise);
         if real && noise > 0.0 {
             for a in &mut imu.linear_acceleration {
                 *a += noise * rng.sample::<f64, _>(StandardNormal);
+            }
+        }
+        let step = model.map_or(0.0, |a| a.resolution);
+        if real && step > 0.0 {
+            for a in &mut imu.linear_acceleration {
+                *a = (*a / step).round() * step;
             }
         }
     }
@@ -760,6 +801,7 @@ impl Hand for SimHand {
                 &mut self.reader,
                 self.sensors,
                 &mut self.rng,
+                self.accel_lp,
                 reading,
             );
         }
@@ -788,5 +830,10 @@ impl Hand for SimHand {
         }
         std::mem::swap(&mut self.command, &mut self.incoming);
         Ok(())
+    }
+
+    /// The simulation's time: the host clock a controller in the loop would read.
+    fn clock(&self) -> Option<f64> {
+        Some(self.data.time())
     }
 }

@@ -10,6 +10,7 @@
 //! until the controller reports the touch-down; the hand unloads and opens, the arm retreats.
 //! Every judgement is on the simulation's ground truth (object poses, contacts, forces).
 pub mod config;
+pub mod faults;
 pub mod metrics;
 pub mod recordings;
 pub mod trajectory;
@@ -103,6 +104,7 @@ pub fn improved() -> ControllerConfig {
     c.variant.placement = PlacementDetector::Blanked {
         blanking_s: IMPROVED_BLANKING_S,
     };
+    c.monitor.enabled = true;
     c
 }
 
@@ -240,6 +242,16 @@ pub struct ControlResults {
     pub summaries: Vec<ClassSummary>,
     /// Experiments A and B of section 3.2, recorded and replayed.
     pub recordings: Vec<recordings::DemoRecording>,
+    /// The fault table, on the crisps can (the object the improved controller places).
+    pub faults: faults::FaultResults,
+}
+
+/// Trials per fault and phase in the demo's fault table.
+pub fn fault_trials_for(budget: Budget) -> usize {
+    match budget {
+        Budget::Reduced => 2,
+        Budget::Full => 5,
+    }
 }
 
 /// The pick-and-place part of the demo: the seeded trials (faithful against improved) and the
@@ -258,7 +270,21 @@ pub fn demo(ctx: &DemoContext) -> Result<ControlResults, ExperimentError> {
     .run(ctx.progress)?;
     let summaries = summaries(&results);
     let recordings = recordings::demo_recordings(ctx)?;
+    let fault_cfg = faults::FaultsConfig {
+        objects: vec!["pringles_can".into()],
+        ..faults::FaultsConfig::default()
+    };
+    let faults = faults::run(
+        ctx.catalog,
+        &cfg,
+        &fault_cfg,
+        &ControllerKind::Improved.config(cfg.sensor_rate_hz),
+        fault_trials_for(ctx.budget),
+        ctx.seed,
+        ctx.progress,
+    )?;
     Ok(ControlResults {
+        faults,
         cfg,
         trials,
         seed: ctx.seed,

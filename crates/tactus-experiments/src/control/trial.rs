@@ -18,10 +18,11 @@ use rand_distr::StandardNormal;
 use serde::{Deserialize, Serialize};
 use tactus_core::{HandCommand, HandReading, Pose};
 use tactus_grasp::controller::{
-    Cause, Controller, ControllerConfig, Event, EventKind, GripLaw, Phase,
+    Cause, Controller, ControllerConfig, Event, EventKind, FaultClass, GripLaw, Phase, SafeResponse,
 };
 use tactus_grasp::recording::McapRecorder;
 use tactus_grasp::runner::{CycleObserver, RequestHandle, Runner, RunnerConfig};
+use tactus_sim::faults::{Fault, FaultKind, FaultPlan, Faulty};
 use tactus_sim::{
     HeldObjectMonitor, MonitorLimits, ObjectSpec, Scene, SimError, SimHand, SurfaceId,
 };
@@ -163,7 +164,59 @@ pub struct TrialMetrics {
     pub final_phase: Phase,
     /// When the physics failed, why (the trial's other results are then meaningless).
     pub failure: Option<String>,
+    /// Hand time an injected fault began (see [`Injection`]), if one did ...
+    #[serde(default)]
+    pub fault_started: Option<f64>,
+    /// ... and the first fault the controller's monitor reported, with or without one.
+    #[serde(default)]
+    pub fault: Option<FaultReport>,
 }
+
+/// A fault the controller reported: what, in which phase, how it responded, when (hand time).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct FaultReport {
+    pub class: FaultClass,
+    pub phase: Phase,
+    pub response: SafeResponse,
+    pub time: f64,
+}
+
+/// Where in the arm's script an injected fault begins: `after` seconds into the grasp (the
+/// controller closing), the lift (holding) or the lowering (placing).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum InjectAt {
+    Close,
+    LiftHold,
+    Replace,
+}
+
+impl InjectAt {
+    pub const ALL: [InjectAt; 3] = [InjectAt::Close, InjectAt::LiftHold, InjectAt::Replace];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            InjectAt::Close => "close",
+            InjectAt::LiftHold => "lift_hold",
+            InjectAt::Replace => "replace",
+        }
+    }
+}
+
+/// A fault injected into a trial through [`Faulty`]: it begins `after` seconds into the stage
+/// `at` and lasts to the end of the trial.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Injection {
+    pub kind: FaultKind,
+    pub at: InjectAt,
+    pub after: f64,
+}
+
+/// What the arm does when the controller asks it to stop after a fault: it slows down to a stop
+/// at the trial's peak acceleration (an exponential approach: an instant stop would shake the
+/// object out of any grip), holds still until this long (s) after the request, then the trial
+/// ends with the object in the hand.
+pub const HALT_S: f64 = 2.0;
 
 impl TrialMetrics {
     /// A trial whose physics failed (`reason`) in `final_phase`: it picked, placed and detected
@@ -198,6 +251,8 @@ impl TrialMetrics {
             place_timed_out: false,
             final_phase,
             failure: Some(reason),
+            fault_started: None,
+            fault: None,
         }
     }
 
@@ -296,6 +351,7 @@ struct Watch {
     /// Time the controller let go: entered Unload, or Open from Replace.
     released_at: Option<f64>,
     touch_down: Option<f64>,
+    fault: Option<FaultReport>,
 }
 
 struct Observer<'a> {
@@ -320,6 +376,19 @@ impl CycleObserver for Observer<'_> {
                     EventKind::GripSecured { .. } => w.secured = true,
                     EventKind::TouchDown { .. } => {
                         w.touch_down.get_or_insert(e.time);
+                    }
+                    EventKind::FaultDetected {
+                        class,
+                        phase,
+                        response,
+                        ..
+                    } => {
+                        w.fault.get_or_insert(FaultReport {
+                            class,
+                            phase,
+                            response,
+                            time: e.time,
+                        });
                     }
                     EventKind::Transition { to, cause, .. }
                         if to == Phase::Unload
@@ -355,6 +424,14 @@ enum Stage {
     },
     Holding {
         since: f64,
+    },
+    /// Stopping at the controller's request after a fault: from where it was (`from`, moving
+    /// at `velocity`) it slows down at the trial's peak acceleration, with time constant `tau`.
+    Halted {
+        since: f64,
+        from: Vector3<f64>,
+        velocity: Vector3<f64>,
+        tau: f64,
     },
     ToPlatform {
         carry: Move,
@@ -433,16 +510,42 @@ pub fn run_trial(
     setup: &TrialSetup,
     record: Option<&Path>,
 ) -> Result<TrialMetrics, ExperimentError> {
+    run_faulty_trial(world, cfg, controller, label, setup, record, None)
+}
+
+/// [`run_trial`] with a fault injected into the hand's readings or commands.
+pub fn run_faulty_trial(
+    world: &World,
+    cfg: &PickPlaceConfig,
+    controller: &ControllerConfig,
+    label: &str,
+    setup: &TrialSetup,
+    record: Option<&Path>,
+    injection: Option<Injection>,
+) -> Result<TrialMetrics, ExperimentError> {
     let spec = world.scene.spec.clone();
     let object = &world.object;
     let fail = |reason: String, final_phase| {
         TrialMetrics::physics_failure(&object.name, label, setup, reason, final_phase)
     };
 
-    let (mut sim, at) = match prepare(world, cfg, setup) {
+    let (sim, at) = match prepare(world, cfg, setup) {
         Ok(x) => x,
         Err(e) => return Ok(fail(e.to_string(), Phase::Close)),
     };
+    // The fault waits (far in the future) until the script reaches its stage.
+    let plan = FaultPlan {
+        seed: setup.noise_seed ^ 0x5fa1_7000,
+        faults: injection
+            .iter()
+            .map(|i| Fault {
+                kind: i.kind,
+                start: NOT_YET,
+                duration: f64::INFINITY,
+            })
+            .collect(),
+    };
+    let mut hand = Faulty::new(sim, plan)?;
     let mut runner = Runner::new(
         Controller::new(controller.clone(), &spec)?,
         &spec,
@@ -466,7 +569,7 @@ pub fn run_trial(
         recorder: recorder.as_mut(),
     };
     let mut monitor = Monitor::new(
-        &sim,
+        hand.inner(),
         world.platform,
         MonitorLimits {
             drop_distance: cfg.drop_distance,
@@ -479,7 +582,11 @@ pub fn run_trial(
         cfg,
         setup,
         requests: requests.clone(),
-        stage: Stage::Grasping { since: sim.time() },
+        stage: Stage::Grasping {
+            since: hand.inner().time(),
+        },
+        injection,
+        fault_started: None,
         wrist: at,
         place_timed_out: false,
         // The descent starts with the object's base `place_clearance` above the platform,
@@ -492,10 +599,11 @@ pub fn run_trial(
         probes: matches!(controller.variant.grip, GripLaw::LoadCoupled(_)),
         sim_error: None,
     };
-    let report = runner.run_lockstep(&mut sim, &mut observer, cfg.max_cycles(), |h, dt| {
+    let report = runner.run_lockstep(&mut hand, &mut observer, cfg.max_cycles(), |h, dt| {
         script.advance(h, dt, &watch, &mut monitor);
         Ok(())
     })?;
+    let sim = hand.inner();
     if let Some(r) = recorder {
         r.finish()?;
     }
@@ -544,8 +652,13 @@ pub fn run_trial(
         place_timed_out: script.place_timed_out,
         final_phase,
         failure: None,
+        fault_started: script.fault_started,
+        fault: w.fault,
     })
 }
+
+/// The start time of a fault that has not begun (finite, as a plan's times must be).
+const NOT_YET: f64 = 1e9;
 
 /// The arm's script and the disturbances, advanced one control period at a time.
 struct Script<'a> {
@@ -559,18 +672,34 @@ struct Script<'a> {
     probes: bool,
     place_timed_out: bool,
     sim_error: Option<SimError>,
+    injection: Option<Injection>,
+    fault_started: Option<f64>,
 }
 
 impl Script<'_> {
-    fn advance(&mut self, sim: &mut SimHand, dt: f64, watch: &RefCell<Watch>, m: &mut Monitor) {
+    fn advance(
+        &mut self,
+        hand: &mut Faulty<SimHand>,
+        dt: f64,
+        watch: &RefCell<Watch>,
+        m: &mut Monitor,
+    ) {
         if self.sim_error.is_some() {
             return;
         }
-        let (phase, settled, secured, released) = {
+        let (phase, settled, secured, released, fault) = {
             let w = watch.borrow();
-            (w.phase, w.settled, w.secured, w.released_at.is_some())
+            (
+                w.phase,
+                w.settled,
+                w.secured,
+                w.released_at.is_some(),
+                w.fault.map(|f| f.response),
+            )
         };
-        self.decide(sim, phase, settled, secured, m);
+        self.decide(hand.inner(), phase, settled, secured, fault, m);
+        self.inject(hand);
+        let sim = hand.inner_mut();
         let steps = (dt / self.cfg.timestep).round().max(1.0) as usize;
         for _ in 0..steps {
             let t = sim.time();
@@ -593,6 +722,27 @@ impl Script<'_> {
         }
     }
 
+    /// Starts the injected fault once the script is `after` seconds into its stage.
+    fn inject(&mut self, hand: &mut Faulty<SimHand>) {
+        let Some(i) = self.injection else { return };
+        if self.fault_started.is_some() {
+            return;
+        }
+        let begun = match (i.at, self.stage) {
+            (InjectAt::Close, Stage::Grasping { since }) => Some(since),
+            (InjectAt::LiftHold, Stage::Probing { lift } | Stage::ToHold { lift, .. }) => {
+                Some(lift.start)
+            }
+            (InjectAt::Replace, Stage::Lowering { descent, .. }) => Some(descent.start),
+            _ => None,
+        };
+        if let Some(since) = begun {
+            let start = since + i.after;
+            hand.start_fault(0, start);
+            self.fault_started = Some(start);
+        }
+    }
+
     fn fail(&mut self, e: SimError) {
         self.sim_error = Some(e);
         self.requests.stop();
@@ -605,10 +755,32 @@ impl Script<'_> {
         phase: Option<Phase>,
         settled: bool,
         secured: bool,
+        fault: Option<SafeResponse>,
         m: &mut Monitor,
     ) {
         let cfg = self.cfg;
         let t = sim.time();
+        // The controller asked the arm to stop (a fault while holding): it stops where it is.
+        if fault == Some(SafeResponse::HoldStopArm)
+            && matches!(
+                self.stage,
+                Stage::Probing { .. }
+                    | Stage::ToHold { .. }
+                    | Stage::Holding { .. }
+                    | Stage::ToPlatform { .. }
+            )
+        {
+            // The arm's velocity now, from its path a physics step ago.
+            let h = cfg.timestep;
+            let velocity = (self.wrist_at(t) - self.wrist_at(t - h)) / h;
+            let tau = (velocity.norm() / self.setup.peak_accel.max(1e-9)).max(0.02);
+            self.stage = Stage::Halted {
+                since: t,
+                from: self.wrist,
+                velocity,
+                tau,
+            };
+        }
         let open = matches!(phase, Some(Phase::Open | Phase::Done));
         let accel = self.setup.peak_accel;
         let mv = |from: Vector3<f64>, to: Vector3<f64>, start: f64| {
@@ -668,6 +840,16 @@ impl Script<'_> {
                     }
                 } else {
                     Stage::Holding { since }
+                }
+            }
+            Stage::Halted { since, .. } => {
+                if open {
+                    self.retreat(t)
+                } else if t - since >= HALT_S {
+                    self.requests.stop();
+                    Stage::Finished
+                } else {
+                    self.stage
                 }
             }
             Stage::ToPlatform { carry } => {
@@ -786,6 +968,12 @@ impl Script<'_> {
             Stage::ToPlatform { carry } => carry.at(t),
             Stage::Lowering { descent, .. } => descent.at(t),
             Stage::Retreating { up } => up.at(t),
+            Stage::Halted {
+                since,
+                from,
+                velocity,
+                tau,
+            } => from + velocity * tau * (1.0 - (-(t - since).max(0.0) / tau).exp()),
             _ => self.wrist,
         }
     }
@@ -797,6 +985,7 @@ impl Script<'_> {
             Stage::Probing { .. } => ScriptStage::Lift,
             Stage::ToHold { lift, .. } if t < lift.end() => ScriptStage::Lift,
             Stage::ToHold { .. } => ScriptStage::Carry,
+            Stage::Halted { .. } => ScriptStage::Hold,
             Stage::Holding { since } => {
                 let (k, p) = (&self.cfg.knock, &self.cfg.pull);
                 let dt = t - since;

@@ -378,6 +378,8 @@ pub struct ControllerConfig {
     pub sensing: Sensing,
     pub hand: HandBinding,
     pub variant: Variant,
+    /// The fault monitor (off in paper 003's controller).
+    pub monitor: super::monitor::MonitorConfig,
 }
 
 fn bad(name: &str, value: impl std::fmt::Display, reason: &str) -> GraspError {
@@ -435,6 +437,7 @@ impl ControllerConfig {
 
     /// Checks every value; the controller is built only from a configuration that passes.
     pub fn validate(&self) -> Result<(), GraspError> {
+        self.monitor.validate()?;
         let t = &self.table_2_1;
         finite("table_2_1.delta_f_minus", t.delta_f_minus)?;
         finite("table_2_1.delta_f_plus", t.delta_f_plus)?;

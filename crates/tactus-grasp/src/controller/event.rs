@@ -1,6 +1,8 @@
 //! Phases of the pick-and-place controller and the events it reports.
 use serde::{Deserialize, Serialize};
 
+use super::monitor::{FaultClass, FaultSite, SafeResponse};
+
 /// Paper 003, section 2.4 and Fig. 2.3: the controller's phases, in order. `Done` is Tactus's
 /// name for "Open has reached the rest position".
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -57,6 +59,8 @@ pub enum Cause {
     AtRest,
     /// Any phase: the open command (abort) arrived.
     OpenCommanded,
+    /// Close or Load: the fault monitor found a fault (see [`EventKind::FaultDetected`]).
+    Fault,
 }
 
 /// What told the controller the object touched down.
@@ -104,6 +108,14 @@ pub enum EventKind {
     Released,
     /// A command was refused in this phase (it has no meaning there).
     CommandIgnored { command: Command, phase: Phase },
+    /// The fault monitor found `class` at `site` in `phase`; the controller responds with
+    /// `response` (see [`super::monitor`]).
+    FaultDetected {
+        class: FaultClass,
+        site: FaultSite,
+        phase: Phase,
+        response: SafeResponse,
+    },
 }
 
 /// A command from outside the loop (an operator, a task planner).

@@ -36,6 +36,7 @@ pub mod config;
 pub mod event;
 mod history;
 pub mod law;
+pub mod monitor;
 mod signals;
 
 use tactus_core::{CommandMode, CoreError, HandCommand, HandReading, HandSpec};
@@ -46,10 +47,12 @@ pub use config::{
 };
 pub use event::{Cause, Command, Event, EventKind, Phase, PlacementCue};
 pub use law::SlipCheck;
+pub use monitor::{FaultClass, FaultSite, MonitorConfig, SafeResponse};
 pub use signals::Signals;
 
 use crate::error::GraspError;
 use history::MaxHistory;
+use monitor::{Detection, FingerDrive, Monitor};
 use signals::Layout;
 
 /// Paper 003's loop rate (Hz): the rate at which `K_F` was tuned.
@@ -127,6 +130,14 @@ pub struct Controller {
     samples: u64,
     stale: u64,
     fresh: bool,
+    /// The fault monitor (when configured), the host clock it is given for the next reading,
+    /// the drives it checks the motors against, ...
+    monitor: Option<Monitor>,
+    clock: Option<f64>,
+    drives: Vec<FingerDrive>,
+    /// ... the grip held as commanded after a fault (the law stopped), and the first fault.
+    frozen: bool,
+    fault: Option<(FaultClass, SafeResponse)>,
 }
 
 impl Controller {
@@ -161,7 +172,34 @@ impl Controller {
             1.0
         };
         let others = layout.others.iter().map(|&i| (i, 0.0)).collect();
+        let monitor = cfg.monitor.enabled.then(|| {
+            let max_count = spec
+                .tactile
+                .iter()
+                .map(|t| f64::from(t.scale.max_count))
+                .collect();
+            Monitor::new(
+                cfg.monitor,
+                &HandReading::for_spec(spec),
+                layout.pad_motors(),
+                max_count,
+            )
+        });
+        let drives = layout
+            .fingers
+            .iter()
+            .map(|l| FingerDrive {
+                actuator: l.actuator,
+                drive: Drive::Closing,
+                target: 0.0,
+            })
+            .collect();
         Ok(Self {
+            monitor,
+            clock: None,
+            drives,
+            frozen: false,
+            fault: None,
             fingers: vec![FingerState::REST; nf],
             engaged: vec![false; nf],
             others,
@@ -215,13 +253,28 @@ impl Controller {
         self.quiet = 0;
         self.events.clear();
         self.fresh = false;
+        if let Some(m) = self.monitor.as_mut() {
+            m.reset();
+        }
+        self.clock = None;
+        self.frozen = false;
+        self.fault = None;
+    }
+
+    /// The host's clock (s, on the readings' time origin) at which the next reading is used:
+    /// the fault monitor compares the reading's age with it. The runner passes what the hand's
+    /// [`tactus_core::Hand::clock`] says; without it a late reading goes unnoticed.
+    pub fn set_clock(&mut self, now: f64) {
+        self.clock = now.is_finite().then_some(now);
     }
 
     /// Sends a command from outside the loop. Returns whether it was accepted; a refused one
     /// is reported as [`EventKind::CommandIgnored`] at the next sample.
     pub fn command(&mut self, command: Command) -> bool {
         let accepted = match command {
-            Command::Replace => matches!(self.phase, Phase::Close | Phase::Load | Phase::LiftHold),
+            Command::Replace => {
+                !self.frozen && matches!(self.phase, Phase::Close | Phase::Load | Phase::LiftHold)
+            }
             Command::Open => !matches!(self.phase, Phase::Open | Phase::Done),
         };
         match (accepted, command) {
@@ -241,6 +294,94 @@ impl Controller {
     ) -> Result<&[Event], GraspError> {
         self.events.clear();
         self.check(reading, command)?;
+        match self.monitor.take() {
+            Some(mut m) => {
+                let r = self.screened_step(&mut m, reading, command);
+                self.monitor = Some(m);
+                r?;
+            }
+            None => self.step_unscreened(reading, command)?,
+        }
+        Ok(&self.events)
+    }
+
+    /// The fault monitor screens the reading, the controller responds to a fault it found
+    /// (before acting on the sample, unless it is the first), then steps on the masked reading.
+    fn screened_step(
+        &mut self,
+        m: &mut Monitor,
+        reading: &HandReading,
+        command: &mut HandCommand,
+    ) -> Result<(), GraspError> {
+        let fresh = !self.started || reading.time > self.last_time;
+        for (d, f) in self.drives.iter_mut().zip(&self.fingers) {
+            d.drive = f.drive;
+            d.target = f.target;
+        }
+        let period = 1.0 / self.cfg.sensing.sample_rate_hz;
+        // The arm holds still while the hand closes and lowers slowly while it places; in the
+        // lift and carry its own accelerations hide an accelerometer's noise.
+        let arm_quiet = self.phase == Phase::Close;
+        let found = m.screen(
+            reading,
+            fresh,
+            period,
+            self.clock.take(),
+            &self.drives,
+            arm_quiet,
+        )?;
+        let first = !self.started;
+        if let Some(d) = found.filter(|_| !first) {
+            self.on_fault(reading.time, d);
+        }
+        self.step_unscreened(m.clean(), command)?;
+        if let Some(d) = found.filter(|_| first) {
+            self.on_fault(reading.time, d);
+            self.write_command(command);
+        }
+        Ok(())
+    }
+
+    /// The safe state that fits the phase (see [`SafeResponse`]).
+    fn on_fault(&mut self, t: f64, d: Detection) {
+        let response = if !d.class.critical() {
+            SafeResponse::Masked
+        } else {
+            match self.phase {
+                Phase::Close | Phase::Load => SafeResponse::Open,
+                Phase::LiftHold => SafeResponse::HoldStopArm,
+                Phase::Replace => SafeResponse::SetDown,
+                Phase::Unload | Phase::Open | Phase::Done => SafeResponse::Continue,
+            }
+        };
+        self.push(
+            t,
+            EventKind::FaultDetected {
+                class: d.class,
+                site: d.site,
+                phase: self.phase,
+                response,
+            },
+        );
+        self.fault.get_or_insert((d.class, response));
+        match response {
+            SafeResponse::Open => self.transition(t, Phase::Open, Cause::Fault),
+            SafeResponse::HoldStopArm | SafeResponse::SetDown => {
+                self.frozen = true;
+                for f in &mut self.fingers {
+                    f.u = 0.0;
+                    f.drive = Drive::Holding;
+                }
+            }
+            SafeResponse::Continue | SafeResponse::Masked => {}
+        }
+    }
+
+    fn step_unscreened(
+        &mut self,
+        reading: &HandReading,
+        command: &mut HandCommand,
+    ) -> Result<(), GraspError> {
         let t = reading.time;
         if !self.started {
             self.start(reading)?;
@@ -248,7 +389,7 @@ impl Controller {
             self.stale += 1;
             self.fresh = false;
             self.write_command(command);
-            return Ok(&self.events);
+            return Ok(());
         }
         if self.cfg.variant.hold_lost_samples && self.last_time.is_finite() {
             let period = 1.0 / self.cfg.sensing.sample_rate_hz;
@@ -282,6 +423,8 @@ impl Controller {
             }
         }
         match self.phase {
+            // After a fault in Lift & Hold or Replace the fingers hold their targets.
+            Phase::LiftHold | Phase::Replace if self.frozen => {}
             Phase::Close => self.close(t, reading),
             Phase::Load => self.load(t),
             Phase::LiftHold => self.lift_hold(t),
@@ -292,7 +435,7 @@ impl Controller {
         }
         self.last_time = t;
         self.write_command(command);
-        Ok(&self.events)
+        Ok(())
     }
 
     fn check(&self, reading: &HandReading, command: &HandCommand) -> Result<(), GraspError> {
@@ -378,6 +521,7 @@ impl Controller {
                 }
             }
             Phase::Open => {
+                self.frozen = false;
                 for f in &mut self.fingers {
                     f.drive = Drive::Opening;
                 }
@@ -797,6 +941,16 @@ impl Controller {
     /// grip, which has no probe).
     pub fn grip_secured(&self) -> bool {
         self.grip_secured
+    }
+
+    /// The first fault the monitor found and the controller's response to it.
+    pub fn fault(&self) -> Option<(FaultClass, SafeResponse)> {
+        self.fault
+    }
+
+    /// Whether the grip is held as commanded after a fault (the law stopped).
+    pub fn frozen(&self) -> bool {
+        self.frozen
     }
 
     /// The slip detector's last reading (Lift & Hold and Replace).

@@ -50,6 +50,17 @@ pub(crate) struct Layout {
 }
 
 impl Layout {
+    /// The motor of the finger each of the hand's pads belongs to (`None`: no finger reads it).
+    pub fn pad_motors(&self) -> Vec<Option<usize>> {
+        let mut out = vec![None; self.pads_in_spec];
+        for p in &self.pads {
+            if let Some(f) = self.fingers.iter().find(|f| f.channels.contains(&p.start)) {
+                out[p.pad] = Some(f.actuator);
+            }
+        }
+        out
+    }
+
     pub fn bind(cfg: &ControllerConfig, spec: &HandSpec) -> Result<Self, GraspError> {
         let unknown = |what: &str, name: &str, known: Vec<&str>| GraspError::Config {
             name: format!("hand.fingers {what}"),

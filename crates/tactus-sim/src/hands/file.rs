@@ -115,6 +115,10 @@ struct SensorFile {
 struct ImuFile {
     accelerometer: String,
     noise: f64,
+    #[serde(default)]
+    bandwidth_hz: Option<f64>,
+    #[serde(default)]
+    resolution: f64,
 }
 
 #[derive(Debug, Deserialize)]
@@ -354,6 +358,11 @@ pub fn parse(text: &str, path: &Path) -> Result<HandModel, SimError> {
         Some(imu) => Some(Accelerometer {
             sensor: c.name("imu.accelerometer", &imu.accelerometer)?,
             noise: c.non_negative("imu.noise", imu.noise)?,
+            bandwidth_hz: match imu.bandwidth_hz {
+                Some(b) => Some(c.positive("imu.bandwidth_hz", b)?),
+                None => None,
+            },
+            resolution: c.non_negative("imu.resolution", imu.resolution)?,
         }),
         None => None,
     };

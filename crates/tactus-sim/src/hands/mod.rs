@@ -229,6 +229,11 @@ pub struct Accelerometer {
     pub sensor: String,
     /// Standard deviation of the noise on each axis (m/s^2).
     pub noise: f64,
+    /// The sensor's own low-pass bandwidth (Hz), modelled as a first-order filter run at the
+    /// physics rate before the reading is sampled; `None`: the physics' acceleration as it is.
+    pub bandwidth_hz: Option<f64>,
+    /// The smallest step the sensor reports (m/s^2); 0: not quantised.
+    pub resolution: f64,
 }
 
 /// Which link a closing motor moves, to pick its closing torque.

@@ -1,0 +1,78 @@
+//! Faults injected into the simulated ReFlex during a pick-and-place the improved controller
+//! otherwise completes (trial 1 of `tactus control table --seed 3` on the crisps can): the
+//! monitor names each, and the controller goes to the safe state of the phase.
+use tactus_experiments::control::trial::{InjectAt, Injection, run_faulty_trial};
+use tactus_experiments::control::{self, ControllerKind, PickPlaceConfig, TrialSetup};
+use tactus_grasp::controller::{FaultClass, Phase, SafeResponse};
+use tactus_sim::Catalog;
+use tactus_sim::faults::FaultKind;
+
+fn trial(
+    kind: FaultKind,
+    at: InjectAt,
+    monitor: bool,
+) -> Result<control::TrialMetrics, tactus_experiments::ExperimentError> {
+    let catalog = Catalog::default_catalog().unwrap();
+    let cfg = PickPlaceConfig::default();
+    let world = control::world(&catalog, &cfg, "pringles_can").unwrap();
+    let seed = tactus_core::seed::sub_seed(3, "pringles_can");
+    let setup = TrialSetup::draw(&cfg, &world.object, seed, 1);
+    let mut c = ControllerKind::Improved.config(cfg.sensor_rate_hz);
+    c.monitor.enabled = monitor;
+    let injection = Injection {
+        kind,
+        at,
+        after: 0.3,
+    };
+    run_faulty_trial(&world, &cfg, &c, "improved", &setup, None, Some(injection))
+}
+
+#[test]
+fn a_fault_while_holding_keeps_the_grip_and_stops_the_arm() {
+    let m = trial(FaultKind::Nan { pad: 2 }, InjectAt::LiftHold, true).unwrap();
+    let f = m.fault.expect("the NaN was reported");
+    let started = m.fault_started.expect("the fault began");
+    assert_eq!(f.class, FaultClass::Nan, "{m:?}");
+    assert_eq!(f.response, SafeResponse::HoldStopArm, "{m:?}");
+    assert_eq!(f.phase, Phase::LiftHold);
+    // Within two sensor cycles of the fault (the driver's latency is one).
+    assert!(
+        f.time >= started && f.time - started <= 2.0 / 20.0 + 1e-9,
+        "{m:?}"
+    );
+    // The arm stopped with the can still in the hand: not dropped, not crushed, not placed.
+    assert!(
+        m.lost_during.is_none() && !m.crushed && !m.on_platform,
+        "{m:?}"
+    );
+    assert_eq!(m.final_phase, Phase::LiftHold, "{m:?}");
+}
+
+#[test]
+fn a_fault_while_closing_opens_the_hand_and_a_fault_while_placing_sets_down() {
+    let m = trial(
+        FaultKind::Dead { pad: 1, cell: None },
+        InjectAt::Close,
+        true,
+    )
+    .unwrap();
+    let f = m.fault.expect("the dead finger was reported");
+    assert_eq!(f.class, FaultClass::Dead, "{m:?}");
+    assert_eq!(f.response, SafeResponse::Open, "{m:?}");
+    assert!(!m.picked && !m.crushed, "{m:?}");
+    assert!(matches!(m.final_phase, Phase::Open | Phase::Done), "{m:?}");
+
+    let m = trial(FaultKind::Stale, InjectAt::Replace, true).unwrap();
+    let f = m.fault.expect("the stale frames were reported");
+    assert_eq!(f.class, FaultClass::Stale, "{m:?}");
+    assert_eq!(f.response, SafeResponse::SetDown, "{m:?}");
+    // Set down where the arm planned, then let go on the arm's word: on the platform, upright.
+    assert!(m.picked && !m.dropped && !m.crushed, "{m:?}");
+    assert!(m.on_platform && m.upright, "{m:?}");
+}
+
+#[test]
+fn without_the_monitor_a_nan_is_an_error_not_a_number_in_the_law() {
+    let e = trial(FaultKind::Nan { pad: 2 }, InjectAt::LiftHold, false).unwrap_err();
+    assert!(e.to_string().contains("tactile pad 2"), "{e}");
+}

@@ -1,0 +1,1014 @@
+//! The fault monitor: rules over what the hand reports that tell a failing sensor or motor
+//! from a grasp, before its readings reach the control law.
+//!
+//! Paper 003 (chapter 3) reports the faults of its real ReFlex hand: a finger reporting maximum
+//! pressure with nothing touching it, and a finger losing power. The thesis's controller has no
+//! monitor (it is off in the faithful configuration); Tactus's improved controller runs one.
+//! Every rule uses only what the hand reports, and each is argued from the sensor model:
+//!
+//! | class | rule | cycles to detect |
+//! |---|---|---|
+//! | stuck at maximum | one cell at full scale for `stuck_samples` in a row while its finger's motor carries less than `stuck_effort_nm`: full scale on one cell needs a finger torque of full-scale force times the shortest lever (so a cell that sticks while the finger squeezes is found only once the finger's load falls) | `stuck_samples` |
+//! | dead sensor | every cell of a pad reads exactly zero: a live TakkTile's noise (1 count sd) leaves a 14-cell pad all zero in one sample in 200 | `dead_samples` |
+//! | motor power | a finger held in position `power_gap_rad` from its target, or driven in velocity and not moving, while its motor reports under `power_effort_nm` of load | `power_samples` |
+//! | dropped samples | over the last `drop_window` samples, more than `drop_fraction` of the expected ones did not arrive | `drop_window` at most |
+//! | stale frames | the tactile frame repeats exactly, some cell not zero, while the time stamp advances | `stale_samples` |
+//! | spikes | a cell rises more than `spike_counts` in one sample, its neighbours along the pad not with it, and falls back the next, `spike_events` times within `spike_window_s` | `spike_events` spikes |
+//! | NaN | any cell not finite | 1 |
+//! | delay | the newest reading is older than `max_age_s` on the host clock | `delay_samples` |
+//! | drift | every cell of a pad at least `drift_floor_counts`: a contact presses a few of a pad's cells, a barometer's offset drift lifts them all | `drift_samples` |
+//! | accelerometer stuck | the acceleration repeats exactly (each axis) | `accel_stuck_samples` |
+//! | accelerometer noise | while the arm holds still (Close), the median over `accel_noise_window` samples of the largest second difference of the three axes exceeds `accel_noise_m_s2`: white noise of sd s has them near 2.5 s | `accel_noise_window` |
+//!
+//! The thresholds of spikes and accelerometer noise are set on the simulation's fault-free
+//! trials (seeds 2 and 3, 50 trials an object): its pads flicker by more than 150 counts from
+//! one sample to the next during a grasp (a contact crossing the 8 mm between sensors with a
+//! 3 mm reach), and its palm, driven by the arm's impedance, shakes with second differences of
+//! several m/s^2 during the lift, the carry and the lowering, so only large faults of these two
+//! classes are told from the grasp, and accelerometer noise only while the arm is still.
+//! A non-finite cell keeps its last value, so the law never acts on NaN. Spikes can be masked
+//! too (`mask_spikes`: a rise of more than `spike_counts` in one sample is held back one sample,
+//! and a real contact confirms it at the next), but that is off by default: on the simulated
+//! ReFlex, a slipping contact makes a sensor flicker by hundreds of counts from one sample to
+//! the next, which is the slip cue the controller raises its grip on, and holding those rises
+//! back cut the improved controller's placed crisps cans from 4 of 8 to 1 of 8 (seed 1).
+use serde::{Deserialize, Serialize};
+use tactus_core::{CoreError, HandReading};
+
+use super::Drive;
+
+/// What failed, as the monitor names it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FaultClass {
+    StuckMax,
+    Dead,
+    MotorPower,
+    Dropped,
+    Stale,
+    Spikes,
+    Nan,
+    Delay,
+    Drift,
+    AccelStuck,
+    AccelNoise,
+}
+
+impl FaultClass {
+    pub const ALL: [FaultClass; 11] = [
+        FaultClass::StuckMax,
+        FaultClass::Dead,
+        FaultClass::MotorPower,
+        FaultClass::Dropped,
+        FaultClass::Stale,
+        FaultClass::Spikes,
+        FaultClass::Nan,
+        FaultClass::Delay,
+        FaultClass::Drift,
+        FaultClass::AccelStuck,
+        FaultClass::AccelNoise,
+    ];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            FaultClass::StuckMax => "stuck_max",
+            FaultClass::Dead => "dead",
+            FaultClass::MotorPower => "motor_power",
+            FaultClass::Dropped => "dropped",
+            FaultClass::Stale => "stale",
+            FaultClass::Spikes => "spikes",
+            FaultClass::Nan => "nan",
+            FaultClass::Delay => "delay",
+            FaultClass::Drift => "drift",
+            FaultClass::AccelStuck => "accel_stuck",
+            FaultClass::AccelNoise => "accel_noise",
+        }
+    }
+
+    /// Whether the controller must leave normal operation. Lost samples and spikes are masked
+    /// (the filters hold a lost sample, a spike is held back) and the grasp goes on; every other
+    /// class leaves a sensor or motor the law cannot trust.
+    pub fn critical(self) -> bool {
+        !matches!(self, FaultClass::Dropped | FaultClass::Spikes)
+    }
+}
+
+/// Where the monitor saw the fault.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(tag = "at", rename_all = "snake_case")]
+pub enum FaultSite {
+    /// Tactile pad `pad` of the hand (its index in the hand's spec), one `cell` or the pad.
+    Pad { pad: usize, cell: Option<usize> },
+    /// Motor `actuator` of the hand.
+    Motor { actuator: usize },
+    /// The stream of readings as a whole.
+    Stream,
+    /// The palm accelerometer.
+    Accelerometer,
+}
+
+/// What the controller does about a detected fault, by the phase it came in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SafeResponse {
+    /// Close or Load: nothing is lifted yet; open and report.
+    Open,
+    /// Lift & Hold: keep the grip as commanded (the law stops, the fingers hold their targets)
+    /// and ask the arm to stop.
+    HoldStopArm,
+    /// Replace: keep the grip and ask the arm to set the object down where it planned to, then
+    /// open on its command.
+    SetDown,
+    /// Unload, Open, Done: the hand is letting go already; it goes on.
+    Continue,
+    /// A masked fault (lost samples, spikes): reported, and the grasp goes on.
+    Masked,
+}
+
+/// The monitor's rules and thresholds (see the module's table). Off by default: paper 003's
+/// controller has no monitor.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct MonitorConfig {
+    pub enabled: bool,
+    pub stuck_samples: u32,
+    /// 5.1 N (the ReFlex TakkTile's 255 counts) at 19 mm, the first proximal sensor's lever,
+    /// takes 0.097 N m; half of it.
+    pub stuck_effort_nm: f64,
+    pub dead_samples: u32,
+    pub power_samples: u32,
+    pub power_gap_rad: f64,
+    /// The MX-28 reports its load in 0.1 % steps of its 2.5 N m stall torque (ROBOTIS
+    /// e-manual): two steps.
+    pub power_effort_nm: f64,
+    pub drop_window: u32,
+    pub drop_fraction: f64,
+    pub stale_samples: u32,
+    pub spike_counts: f64,
+    pub spike_events: u32,
+    /// Hold a rise beyond `spike_counts` back one sample (see the module's doc).
+    pub mask_spikes: bool,
+    pub spike_window_s: f64,
+    /// The ReFlex's delivery is estimated at 10 ms with a 5 ms jitter (hand file): a reading
+    /// older than two 20 Hz periods is late.
+    pub max_age_s: f64,
+    pub delay_samples: u32,
+    pub drift_floor_counts: f64,
+    pub drift_samples: u32,
+    /// A BNO055 resolves 0.01 m/s^2 (datasheet); its 0.0116 m/s^2 noise repeats a quantised
+    /// three-axis reading about one sample in 20, so eight in a row is a stuck sensor.
+    pub accel_stuck_samples: u32,
+    pub accel_noise_m_s2: f64,
+    pub accel_noise_window: u32,
+}
+
+impl Default for MonitorConfig {
+    fn default() -> Self {
+        Self {
+            enabled: false,
+            stuck_samples: 2,
+            stuck_effort_nm: 0.05,
+            dead_samples: 6,
+            power_samples: 3,
+            power_gap_rad: 0.05,
+            power_effort_nm: 0.005,
+            drop_window: 20,
+            drop_fraction: 0.25,
+            stale_samples: 3,
+            spike_counts: 200.0,
+            spike_events: 6,
+            mask_spikes: false,
+            spike_window_s: 1.0,
+            max_age_s: 0.1,
+            delay_samples: 2,
+            drift_floor_counts: 10.0,
+            drift_samples: 3,
+            accel_stuck_samples: 8,
+            accel_noise_m_s2: 4.0,
+            accel_noise_window: 16,
+        }
+    }
+}
+
+/// The longest accelerometer window the monitor keeps.
+pub const MAX_ACCEL_WINDOW: u32 = 32;
+
+impl MonitorConfig {
+    pub(crate) fn validate(&self) -> Result<(), crate::error::GraspError> {
+        let bad = |name: &str, value: String, reason: &str| crate::error::GraspError::Config {
+            name: format!("monitor.{name}"),
+            value,
+            reason: reason.into(),
+        };
+        let counts = [
+            ("stuck_samples", self.stuck_samples),
+            ("dead_samples", self.dead_samples),
+            ("power_samples", self.power_samples),
+            ("drop_window", self.drop_window),
+            ("stale_samples", self.stale_samples),
+            ("spike_events", self.spike_events),
+            ("delay_samples", self.delay_samples),
+            ("drift_samples", self.drift_samples),
+            ("accel_stuck_samples", self.accel_stuck_samples),
+            ("accel_noise_window", self.accel_noise_window),
+        ];
+        for (name, v) in counts {
+            if v == 0 {
+                return Err(bad(name, v.to_string(), "must be at least 1"));
+            }
+        }
+        if self.accel_noise_window > MAX_ACCEL_WINDOW || self.drop_window > 1000 {
+            return Err(bad(
+                "accel_noise_window",
+                self.accel_noise_window.to_string(),
+                "must be at most 32 (and drop_window at most 1000)",
+            ));
+        }
+        let reals = [
+            ("stuck_effort_nm", self.stuck_effort_nm),
+            ("power_gap_rad", self.power_gap_rad),
+            ("power_effort_nm", self.power_effort_nm),
+            ("spike_counts", self.spike_counts),
+            ("spike_window_s", self.spike_window_s),
+            ("max_age_s", self.max_age_s),
+            ("drift_floor_counts", self.drift_floor_counts),
+            ("accel_noise_m_s2", self.accel_noise_m_s2),
+        ];
+        for (name, v) in reals {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(bad(name, v.to_string(), "must be a finite number above 0"));
+            }
+        }
+        if !(self.drop_fraction > 0.0 && self.drop_fraction < 1.0) {
+            return Err(bad(
+                "drop_fraction",
+                self.drop_fraction.to_string(),
+                "must be in (0, 1)",
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// A fault the monitor found in this sample.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Detection {
+    pub class: FaultClass,
+    pub site: FaultSite,
+}
+
+/// A finger as the monitor needs it: its motor and pad, and how the controller drives it.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct FingerDrive {
+    pub actuator: usize,
+    pub drive: Drive,
+    pub target: f64,
+}
+
+#[derive(Debug, Clone, Default)]
+struct PadCounters {
+    /// The cell last seen at full scale and for how many samples in a row.
+    stuck_cell: Option<usize>,
+    stuck: u32,
+    dead: u32,
+    drift: u32,
+}
+
+/// The monitor's state; every buffer is allocated when it is built.
+#[derive(Debug, Clone)]
+pub(crate) struct Monitor {
+    cfg: MonitorConfig,
+    /// Motor of the finger each pad belongs to.
+    pad_motor: Vec<Option<usize>>,
+    max_count: Vec<f64>,
+    /// The reading handed to the controller (masked), and the last fresh raw one.
+    clean: HandReading,
+    prev: HandReading,
+    have_prev: bool,
+    /// Cells held back last sample (their raw value then).
+    held: Vec<Vec<Option<f64>>>,
+    pads: Vec<PadCounters>,
+    power: Vec<u32>,
+    lost: Vec<u32>,
+    lost_next: usize,
+    lost_filled: usize,
+    stale: u32,
+    spikes: Vec<f64>,
+    delay: u32,
+    accel_same: u32,
+    accel_past: [[f64; 3]; 2],
+    accel_seen: u32,
+    accel_d2: [f64; MAX_ACCEL_WINDOW as usize],
+    accel_next: usize,
+    reported: [bool; 11],
+}
+
+fn class_index(c: FaultClass) -> usize {
+    FaultClass::ALL.iter().position(|&k| k == c).unwrap_or(0)
+}
+
+impl Monitor {
+    /// `pad_motor[k]`: the motor of the finger pad `k` belongs to; `max_count[k]`: its full
+    /// scale.
+    pub fn new(
+        cfg: MonitorConfig,
+        blank: &HandReading,
+        pad_motor: Vec<Option<usize>>,
+        max_count: Vec<f64>,
+    ) -> Self {
+        let held = blank
+            .tactile
+            .arrays
+            .iter()
+            .map(|a| vec![None; a.cells().len()])
+            .collect();
+        let pads = vec![PadCounters::default(); blank.tactile.arrays.len()];
+        Self {
+            cfg,
+            pad_motor,
+            max_count,
+            clean: blank.clone(),
+            prev: blank.clone(),
+            have_prev: false,
+            held,
+            pads,
+            power: vec![0; blank.actuators.position.len()],
+            lost: vec![0; cfg.drop_window as usize],
+            lost_next: 0,
+            lost_filled: 0,
+            stale: 0,
+            spikes: Vec::with_capacity(64),
+            delay: 0,
+            accel_same: 0,
+            accel_past: [[0.0; 3]; 2],
+            accel_seen: 0,
+            accel_d2: [0.0; MAX_ACCEL_WINDOW as usize],
+            accel_next: 0,
+            reported: [false; 11],
+        }
+    }
+
+    pub fn reset(&mut self) {
+        self.have_prev = false;
+        for h in &mut self.held {
+            h.fill(None);
+        }
+        self.pads.fill(PadCounters::default());
+        self.power.fill(0);
+        self.lost.fill(0);
+        self.lost_next = 0;
+        self.lost_filled = 0;
+        self.stale = 0;
+        self.spikes.clear();
+        self.delay = 0;
+        self.accel_same = 0;
+        self.accel_seen = 0;
+        self.accel_next = 0;
+        self.reported = [false; 11];
+    }
+
+    /// The reading the controller acts on: the last screened one, masked.
+    pub fn clean(&self) -> &HandReading {
+        &self.clean
+    }
+
+    /// Screens `reading`: fills [`Monitor::clean`] and returns the first fault, not yet
+    /// reported, that a rule found in it. `fresh`: a new sample (its time is newer than the
+    /// last one's); `period`: the sensors' sample period; `clock`: the host's time, if known.
+    pub fn screen(
+        &mut self,
+        reading: &HandReading,
+        fresh: bool,
+        period: f64,
+        clock: Option<f64>,
+        fingers: &[FingerDrive],
+        arm_quiet: bool,
+    ) -> Result<Option<Detection>, CoreError> {
+        self.clean.copy_from(reading)?;
+        if !fresh {
+            // The controller repeats its last command for a reading that is not new.
+            return Ok(None);
+        }
+        let mut found: Option<Detection> = None;
+        let mut note = |class: FaultClass, site: FaultSite, reported: &mut [bool; 11]| {
+            let k = class_index(class);
+            if found.is_none() && !reported[k] {
+                reported[k] = true;
+                found = Some(Detection { class, site });
+            }
+        };
+        let cfg = self.cfg;
+        let t = reading.time;
+        // Lost samples since the last fresh one.
+        if self.have_prev && period > 0.0 {
+            let lost = (((t - self.prev.time) / period).round() - 1.0).clamp(0.0, 1000.0) as u32;
+            let n = self.lost.len();
+            self.lost[self.lost_next] = lost;
+            self.lost_next = (self.lost_next + 1) % n;
+            self.lost_filled = (self.lost_filled + 1).min(n);
+            if self.lost_filled == n {
+                let missing: u32 = self.lost.iter().sum();
+                let share = f64::from(missing) / f64::from(missing + n as u32);
+                if share > cfg.drop_fraction {
+                    note(FaultClass::Dropped, FaultSite::Stream, &mut self.reported);
+                }
+            }
+        }
+        if let Some(now) = clock {
+            if now - t > cfg.max_age_s {
+                self.delay += 1;
+            } else {
+                self.delay = 0;
+            }
+            if self.delay >= cfg.delay_samples {
+                note(FaultClass::Delay, FaultSite::Stream, &mut self.reported);
+            }
+        }
+        // Tactile rules, pad by pad; masking writes into `clean`.
+        let mut identical = self.have_prev;
+        let mut any_nonzero = false;
+        let mut spike_now = 0u32;
+        for (k, array) in reading.tactile.arrays.iter().enumerate() {
+            let cells = array.cells();
+            let top = self.max_count.get(k).copied().unwrap_or(f64::INFINITY);
+            let prev = self.prev.tactile.arrays[k].cells();
+            let effort = self.pad_motor[k]
+                .and_then(|m| reading.actuators.effort.get(m))
+                .map(|e| e.abs());
+            let (mut at_top, mut all_zero, mut floor, mut nan) = (None, true, f64::INFINITY, None);
+            for (j, &c) in cells.iter().enumerate() {
+                if !c.is_finite() {
+                    nan.get_or_insert(j);
+                    continue;
+                }
+                if c >= top {
+                    at_top.get_or_insert(j);
+                }
+                all_zero &= c == 0.0;
+                any_nonzero |= c != 0.0;
+                floor = floor.min(c);
+                if self.have_prev && c.to_bits() != prev[j].to_bits() {
+                    identical = false;
+                }
+            }
+            let pc = &mut self.pads[k];
+            if let Some(j) = nan {
+                note(
+                    FaultClass::Nan,
+                    FaultSite::Pad {
+                        pad: k,
+                        cell: Some(j),
+                    },
+                    &mut self.reported,
+                );
+            }
+            let weak = effort.is_some_and(|e| e < cfg.stuck_effort_nm);
+            // (A lone saturated cell is no sign: with 8 mm between sensors and a 3 mm reach, a
+            // grasp saturates single cells all the time.)
+            let suspect = at_top.filter(|_| weak);
+            pc.stuck = match suspect {
+                Some(j) if pc.stuck_cell == Some(j) => pc.stuck + 1,
+                Some(_) => 1,
+                None => 0,
+            };
+            pc.stuck_cell = suspect;
+            if pc.stuck >= cfg.stuck_samples {
+                note(
+                    FaultClass::StuckMax,
+                    FaultSite::Pad {
+                        pad: k,
+                        cell: at_top,
+                    },
+                    &mut self.reported,
+                );
+            }
+            pc.dead = if all_zero && nan.is_none() && !cells.is_empty() {
+                pc.dead + 1
+            } else {
+                0
+            };
+            if pc.dead >= cfg.dead_samples {
+                note(
+                    FaultClass::Dead,
+                    FaultSite::Pad { pad: k, cell: None },
+                    &mut self.reported,
+                );
+            }
+            pc.drift = if floor.is_finite() && floor >= cfg.drift_floor_counts && at_top.is_none() {
+                pc.drift + 1
+            } else {
+                0
+            };
+            if pc.drift >= cfg.drift_samples {
+                note(
+                    FaultClass::Drift,
+                    FaultSite::Pad { pad: k, cell: None },
+                    &mut self.reported,
+                );
+            }
+            // Masking: NaN keeps the last value; a rise beyond `spike_counts` waits a sample.
+            let clean = self.clean.tactile.arrays[k].cells_mut();
+            let last_clean = self.prev.tactile.arrays[k].cells();
+            for (j, c) in clean.iter_mut().enumerate() {
+                let raw = *c;
+                let held = self.held[k][j].take();
+                if !raw.is_finite() {
+                    *c = if self.have_prev { last_clean[j] } else { 0.0 };
+                    continue;
+                }
+                if !self.have_prev {
+                    continue;
+                }
+                if let Some(spiked) = held {
+                    // Held back last sample: an isolated rise that falls back is a spike.
+                    if !spiked.is_nan() && spiked - raw > cfg.spike_counts {
+                        spike_now += 1;
+                    }
+                    continue;
+                }
+                if raw - last_clean[j] > cfg.spike_counts {
+                    // Held back; a spike candidate only if its neighbours along the pad did not
+                    // rise with it (a contact spreads over the rubber, a bus error does not).
+                    let rose = |i: usize| {
+                        cells
+                            .get(i)
+                            .zip(prev.get(i))
+                            .is_some_and(|(&a, &b)| a - b > 0.25 * cfg.spike_counts)
+                    };
+                    let isolated = !(j > 0 && rose(j - 1)) && !rose(j + 1);
+                    self.held[k][j] = Some(if isolated { raw } else { f64::NAN });
+                    if cfg.mask_spikes {
+                        *c = last_clean[j];
+                    }
+                }
+            }
+        }
+        if spike_now > 0 {
+            for _ in 0..spike_now {
+                if self.spikes.len() == self.spikes.capacity() {
+                    self.spikes.remove(0);
+                }
+                self.spikes.push(t);
+            }
+            self.spikes.retain(|&s| t - s <= cfg.spike_window_s);
+            if self.spikes.len() >= cfg.spike_events as usize {
+                note(FaultClass::Spikes, FaultSite::Stream, &mut self.reported);
+            }
+        }
+        self.stale = if identical && any_nonzero {
+            self.stale + 1
+        } else {
+            0
+        };
+        if self.stale >= cfg.stale_samples {
+            note(FaultClass::Stale, FaultSite::Stream, &mut self.reported);
+        }
+        // Motors.
+        for f in fingers {
+            let Some(&effort) = reading.actuators.effort.get(f.actuator) else {
+                continue;
+            };
+            let pos = reading.actuators.position[f.actuator];
+            let vel = reading.actuators.velocity[f.actuator];
+            let demanded = match f.drive {
+                Drive::Holding => (f.target - pos).abs() > cfg.power_gap_rad,
+                Drive::Closing | Drive::Opening => vel.abs() < 0.02,
+            };
+            let n = &mut self.power[f.actuator];
+            *n = if demanded && effort.abs() < cfg.power_effort_nm {
+                *n + 1
+            } else {
+                0
+            };
+            if *n >= cfg.power_samples {
+                note(
+                    FaultClass::MotorPower,
+                    FaultSite::Motor {
+                        actuator: f.actuator,
+                    },
+                    &mut self.reported,
+                );
+            }
+        }
+        // Accelerometer.
+        if let Some(imu) = reading.imu {
+            let a = imu.linear_acceleration;
+            if self.accel_seen > 0 {
+                let same = a
+                    .iter()
+                    .zip(&self.accel_past[0])
+                    .all(|(x, y)| x.to_bits() == y.to_bits());
+                self.accel_same = if same { self.accel_same + 1 } else { 0 };
+                if self.accel_same >= cfg.accel_stuck_samples {
+                    note(
+                        FaultClass::AccelStuck,
+                        FaultSite::Accelerometer,
+                        &mut self.reported,
+                    );
+                }
+            }
+            if self.accel_seen >= 2 {
+                let d2 = (0..3)
+                    .map(|i| (a[i] - 2.0 * self.accel_past[0][i] + self.accel_past[1][i]).abs())
+                    .fold(0.0, f64::max);
+                let w = cfg.accel_noise_window as usize;
+                self.accel_d2[self.accel_next % w] = d2;
+                self.accel_next += 1;
+                if self.accel_next >= w && arm_quiet {
+                    let mut window = self.accel_d2;
+                    let slice = &mut window[..w];
+                    let (_, median, _) = slice.select_nth_unstable_by(w / 2, f64::total_cmp);
+                    if *median > cfg.accel_noise_m_s2 {
+                        note(
+                            FaultClass::AccelNoise,
+                            FaultSite::Accelerometer,
+                            &mut self.reported,
+                        );
+                    }
+                }
+            }
+            self.accel_past[1] = self.accel_past[0];
+            self.accel_past[0] = a;
+            self.accel_seen = self.accel_seen.saturating_add(1);
+        }
+        // The raw reading is the reference of the next comparisons, except that masked cells
+        // keep their clean value (a held-back spike is compared with where it came from).
+        self.prev.copy_from(reading)?;
+        for (p, c) in self
+            .prev
+            .tactile
+            .arrays
+            .iter_mut()
+            .zip(&self.clean.tactile.arrays)
+        {
+            for (pv, &cv) in p.cells_mut().iter_mut().zip(c.cells()) {
+                if !pv.is_finite() {
+                    *pv = cv;
+                }
+            }
+        }
+        self.have_prev = true;
+        Ok(found)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use tactus_core::{ActuatorSpec, HandSpec, Imu, SensorScale, TactileLayout};
+
+    const CELLS: usize = 14;
+    const RATE: f64 = 20.0;
+
+    fn spec() -> HandSpec {
+        HandSpec {
+            name: "three_pads".into(),
+            joints: vec![],
+            actuators: (0..3)
+                .map(|i| ActuatorSpec {
+                    name: format!("m{i}"),
+                    lower: 0.0,
+                    upper: 3.0,
+                    max_velocity: 1.0,
+                    max_effort: 2.5,
+                })
+                .collect(),
+            tactile: (0..3)
+                .map(|i| TactileLayout {
+                    name: format!("finger{}", i + 1),
+                    width: 1,
+                    length: CELLS,
+                    pitch: [0.008, 0.008],
+                    scale: SensorScale {
+                        newtons_per_count: 0.02,
+                        max_count: 255,
+                    },
+                })
+                .collect(),
+            has_imu: true,
+            sensor_rate_hz: RATE,
+        }
+    }
+
+    /// A grasp as the ReFlex reports it: each finger pressing two cells of its pad, every
+    /// cell with a count of noise (rounded, not below zero), motors held 0.2 rad past contact
+    /// with the load that takes, the accelerometer at rest with its 0.0116 m/s^2 noise in
+    /// 0.01 m/s^2 steps. Deterministic (a fixed-seed generator).
+    struct Stream {
+        rng: u64,
+        k: u64,
+        reading: HandReading,
+    }
+
+    /// A uniform draw in (0, 1) from a 64-bit LCG (Knuth's MMIX constants).
+    fn uniform(state: &mut u64) -> f64 {
+        *state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((*state >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+    }
+
+    impl Stream {
+        fn new(seed: u64) -> Self {
+            Self {
+                rng: seed,
+                k: 0,
+                reading: HandReading::for_spec(&spec()),
+            }
+        }
+
+        fn next(&mut self) -> &mut HandReading {
+            let normal = |rng: &mut u64| {
+                // Box-Muller; enough for a test stream.
+                let (u, v) = (uniform(rng), uniform(rng));
+                (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
+            };
+            let t = self.k as f64 / RATE;
+            self.k += 1;
+            let r = &mut self.reading;
+            r.time = t;
+            for (i, a) in r.tactile.arrays.iter_mut().enumerate() {
+                for (j, c) in a.cells_mut().iter_mut().enumerate() {
+                    let load = if j == 3 + i || j == 4 + i { 120.0 } else { 0.0 };
+                    *c = (load + normal(&mut self.rng)).round().clamp(0.0, 255.0);
+                }
+                r.actuators.position[i] = 1.0;
+                r.actuators.velocity[i] = 0.0;
+                r.actuators.effort[i] = 0.1 + 0.002 * normal(&mut self.rng);
+            }
+            let a = [0.0, 0.0, 9.81].map(|g: f64| {
+                let v = g + 0.0116 * normal(&mut self.rng);
+                (v / 0.01).round() * 0.01
+            });
+            r.imu = Some(Imu {
+                linear_acceleration: a,
+            });
+            r
+        }
+    }
+
+    fn holding() -> Vec<FingerDrive> {
+        (0..3)
+            .map(|i| FingerDrive {
+                actuator: i,
+                drive: Drive::Holding,
+                target: 1.2,
+            })
+            .collect()
+    }
+
+    fn monitor_with(mask_spikes: bool) -> Monitor {
+        let cfg = MonitorConfig {
+            enabled: true,
+            mask_spikes,
+            ..MonitorConfig::default()
+        };
+        Monitor::new(
+            cfg,
+            &HandReading::for_spec(&spec()),
+            vec![Some(0), Some(1), Some(2)],
+            vec![255.0; 3],
+        )
+    }
+
+    fn monitor() -> Monitor {
+        monitor_with(false)
+    }
+
+    fn masking_monitor() -> Monitor {
+        monitor_with(true)
+    }
+
+    /// Runs `samples` of the stream through a monitor, corrupting each reading from sample
+    /// `from` on; returns the first detection and the sample it came in.
+    fn run(
+        samples: u64,
+        from: u64,
+        clock_lag: f64,
+        corrupt: &mut dyn FnMut(u64, &mut HandReading),
+    ) -> Option<(u64, Detection)> {
+        let mut m = monitor();
+        let mut s = Stream::new(7);
+        let fingers = holding();
+        let mut last = f64::NEG_INFINITY;
+        for k in 0..samples {
+            let r = s.next();
+            let now = r.time + 0.01;
+            if k >= from {
+                corrupt(k - from, r);
+            }
+            let fresh = r.time > last;
+            last = last.max(r.time);
+            let lag = if k >= from { clock_lag } else { 0.0 };
+            let found = m
+                .screen(r, fresh, 1.0 / RATE, Some(now + lag), &fingers, true)
+                .unwrap();
+            if let Some(d) = found {
+                return Some((k, d));
+            }
+        }
+        None
+    }
+
+    #[test]
+    fn a_healthy_noisy_grasp_raises_no_fault() {
+        assert_eq!(run(2000, u64::MAX, 0.0, &mut |_, _| {}), None);
+    }
+
+    /// Each fault is named, at the place it is, within the cycles the module's table states.
+    #[test]
+    fn every_fault_class_is_detected_within_its_stated_cycles() {
+        let cfg = MonitorConfig::default();
+        let from = 40;
+        let mut frozen: Option<HandReading> = None;
+        let mut accel: Option<[f64; 3]> = None;
+        let mut state = 0u64;
+        let cases: Vec<(FaultClass, u32, f64, Box<dyn FnMut(u64, &mut HandReading)>)> = vec![
+            (
+                FaultClass::StuckMax,
+                cfg.stuck_samples,
+                0.0,
+                Box::new(|_, r| {
+                    r.tactile.arrays[0].cells_mut()[12] = 255.0;
+                    r.actuators.effort[0] = 0.01;
+                }),
+            ),
+            (
+                FaultClass::Dead,
+                cfg.dead_samples,
+                0.0,
+                Box::new(|_, r| r.tactile.arrays[1].cells_mut().fill(0.0)),
+            ),
+            (
+                FaultClass::MotorPower,
+                cfg.power_samples,
+                0.0,
+                Box::new(|_, r| r.actuators.effort[2] = 0.0),
+            ),
+            (
+                FaultClass::Nan,
+                1,
+                0.0,
+                Box::new(|_, r| r.tactile.arrays[2].cells_mut()[5] = f64::NAN),
+            ),
+            (
+                FaultClass::Delay,
+                cfg.delay_samples,
+                0.3,
+                Box::new(|_, _| {}),
+            ),
+            (
+                FaultClass::Drift,
+                30,
+                0.0,
+                Box::new(|k, r| {
+                    for c in r.tactile.arrays[0].cells_mut() {
+                        *c = (*c + 2.0 * k as f64).min(255.0);
+                    }
+                }),
+            ),
+            (
+                FaultClass::Stale,
+                cfg.stale_samples,
+                0.0,
+                Box::new(move |_, r| {
+                    let f = frozen.get_or_insert_with(|| r.clone());
+                    for (a, b) in r.tactile.arrays.iter_mut().zip(&f.tactile.arrays) {
+                        a.cells_mut().copy_from_slice(b.cells());
+                    }
+                }),
+            ),
+            (
+                FaultClass::AccelStuck,
+                cfg.accel_stuck_samples,
+                0.0,
+                Box::new(move |_, r| {
+                    let a = accel.get_or_insert(r.imu.unwrap().linear_acceleration);
+                    r.imu.as_mut().unwrap().linear_acceleration = *a;
+                }),
+            ),
+            (
+                FaultClass::AccelNoise,
+                cfg.accel_noise_window,
+                0.0,
+                Box::new(move |_, r| {
+                    // +-6 m/s^2 on every axis, pseudo-randomly.
+                    let s = if uniform(&mut state) < 0.5 { 6.0 } else { -6.0 };
+                    let imu = r.imu.as_mut().unwrap();
+                    for a in &mut imu.linear_acceleration {
+                        *a += s;
+                    }
+                }),
+            ),
+        ];
+        for (class, cycles, lag, mut corrupt) in cases {
+            let (k, d) = run(from + 200, from, lag, &mut *corrupt)
+                .unwrap_or_else(|| panic!("{class:?} was not detected"));
+            assert_eq!(d.class, class, "{d:?}");
+            assert!(k >= from, "{class:?} detected before it began");
+            assert!(
+                k - from < u64::from(cycles) + 1,
+                "{class:?} took {} cycles, more than {cycles}",
+                k - from + 1
+            );
+        }
+    }
+
+    #[test]
+    fn lost_samples_and_spikes_are_masked_and_reported_as_such() {
+        // Every other sample lost: the time stamps jump two periods.
+        let mut m = monitor();
+        let mut s = Stream::new(3);
+        let fingers = holding();
+        let mut found = None;
+        for k in 0..200u64 {
+            let r = s.next();
+            if k > 40 && k % 2 == 1 {
+                continue;
+            }
+            if let Some(d) = m.screen(r, true, 1.0 / RATE, None, &fingers, true).unwrap() {
+                found = Some((k, d));
+                break;
+            }
+        }
+        let (k, d) = found.expect("lost samples detected");
+        assert_eq!(d.class, FaultClass::Dropped);
+        assert!(k < 40 + 2 * 20, "{k}");
+        assert!(!d.class.critical());
+
+        // A spike to full scale on a quiet cell every other sample: reported once there are
+        // enough of them, and (masking on) held back, never passed to the controller.
+        let mut m = masking_monitor();
+        let mut s = Stream::new(4);
+        let mut reported = None;
+        for k in 0..100u64 {
+            let r = s.next();
+            let spiking = k >= 20 && k % 2 == 0;
+            if spiking {
+                r.tactile.arrays[1].cells_mut()[12] = 255.0;
+            }
+            let d = m.screen(r, true, 1.0 / RATE, None, &fingers, true).unwrap();
+            assert!(
+                m.clean().tactile.arrays[1].cells()[12] < 50.0,
+                "a spike reached the controller at sample {k}"
+            );
+            if let Some(d) = d {
+                reported = Some((k, d));
+                break;
+            }
+        }
+        let (k, d) = reported.expect("spikes reported");
+        assert_eq!(d.class, FaultClass::Spikes);
+        assert!(k <= 20 + 2 * u64::from(MonitorConfig::default().spike_events) + 1);
+    }
+
+    #[test]
+    fn a_real_rise_is_held_back_one_sample_only_and_nan_never_passes() {
+        let mut m = masking_monitor();
+        let mut s = Stream::new(5);
+        let fingers = holding();
+        for k in 0..30u64 {
+            let r = s.next();
+            if k >= 10 {
+                r.tactile.arrays[0].cells_mut()[0] = 230.0;
+            }
+            if k == 15 {
+                r.tactile.arrays[0].cells_mut()[1] = f64::NAN;
+            }
+            m.screen(r, true, 1.0 / RATE, None, &fingers, true).unwrap();
+            let clean = m.clean().tactile.arrays[0].cells();
+            assert!(clean.iter().all(|c| c.is_finite()));
+            if k == 10 {
+                assert!(clean[0] < 10.0, "held back at its first sample");
+            }
+            if k >= 11 {
+                assert_eq!(clean[0], 230.0, "passed from its second sample");
+            }
+        }
+    }
+
+    #[test]
+    fn bad_thresholds_are_refused_by_name() {
+        for cfg in [
+            MonitorConfig {
+                dead_samples: 0,
+                ..MonitorConfig::default()
+            },
+            MonitorConfig {
+                drop_fraction: 1.5,
+                ..MonitorConfig::default()
+            },
+            MonitorConfig {
+                accel_noise_window: 99,
+                ..MonitorConfig::default()
+            },
+            MonitorConfig {
+                max_age_s: f64::NAN,
+                ..MonitorConfig::default()
+            },
+        ] {
+            let e = cfg.validate().unwrap_err().to_string();
+            assert!(e.contains("monitor."), "{e}");
+        }
+    }
+}
