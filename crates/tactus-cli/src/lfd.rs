@@ -182,8 +182,9 @@ pub fn run(cmd: Command) -> Result<()> {
         }
         Command::Map { config, seed } => {
             let cfg = load(config.as_deref())?;
+            let mut nets = Vec::new();
             for s in Scheme::ALL {
-                let m = lfd::mapping::run(&cfg, seed, s)?;
+                let (m, net) = lfd::mapping::run_with_net(&cfg, seed, s)?;
                 println!(
                     "{}: {} joints, {} hidden, {} training poses: held-out RMS {:.1} deg (mean-pose baseline {:.1})",
                     s.name(),
@@ -196,7 +197,11 @@ pub fn run(cmd: Command) -> Result<()> {
                 for (j, e) in m.joints.iter().zip(&m.rms_deg) {
                     println!("  {j:14} {e:5.1} deg");
                 }
+                nets.push((s, net));
             }
+            let sim = lfd::simulate::run(&cfg, seed, &nets)?;
+            let t = tactus_report::lfd::simulation_table(seed, &sim)?;
+            println!("{}", t.to_terminal());
         }
         Command::Experiment {
             config,
@@ -226,7 +231,14 @@ pub fn run(cmd: Command) -> Result<()> {
                     Some(&r.paper_table_ii),
                 )?,
                 tactus_report::lfd::mapping_table(&r)?,
-            ] {
+            ]
+            .into_iter()
+            .chain(
+                r.simulation
+                    .as_ref()
+                    .map(|sim| tactus_report::lfd::simulation_table(r.seed, sim))
+                    .transpose()?,
+            ) {
                 println!("{}", t.to_terminal());
             }
             println!("written: {}", out.join("lfd.json").display());

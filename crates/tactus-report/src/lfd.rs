@@ -4,7 +4,8 @@
 //! one grasp (Fig. 6) and the confusion matrices as images.
 use std::path::Path;
 
-use tactus_experiments::lfd::{Confusion, LfdResult};
+use tactus_experiments::lfd::simulate::Source;
+use tactus_experiments::lfd::{Confusion, LfdResult, SimulationResult};
 
 use crate::error::ReportError;
 use crate::html::{Headline, Report};
@@ -157,6 +158,61 @@ pub fn mapping_table(r: &LfdResult) -> Result<Table, ReportError> {
     Ok(t)
 }
 
+/// The MuJoCo check of the mapped power grasps (sections VII-B and VIII), one row a scheme,
+/// object and posture source, of the run seeded by `seed`.
+pub fn simulation_table(seed: u64, sim: &SimulationResult) -> Result<Table, ReportError> {
+    let mut t = Table::new(
+        format!(
+            "Paper 004 sections VII-B and VIII in MuJoCo: held-out power grasps driven on the              simulated hands (seed {seed})"
+        ),
+        [
+            "hand (scheme)",
+            "object (cylinder)",
+            "posture",
+            "grasps",
+            "closed (all fingers on it)",
+            "fingers on the object",
+            "fingers running into each other",
+            "neighbours touching",
+            "RMS mapped - teacher (deg)",
+        ],
+    )
+    .with_note(
+        "Each test demonstration's posture at completion, mapped by the network from the          glove's features or by the demonstrator's correspondence from the true human posture          (teacher), drives the hand palm up from open at its motors' speeds around a held          cylinder lying across the palm (the car: 8 cm, the glass: 6 cm). Closed: every finger          touches the cylinder at the end. Running into each other: two fingers that are not          side by side touched during the move (section VIII's locking); neighbours touching:          side contact of adjacent fingers. Rerun: tactus lfd map --seed N.",
+    );
+    for row in &sim.rows {
+        let gap = sim
+            .gaps
+            .iter()
+            .find(|g| g.scheme == row.scheme && g.grasp == row.grasp)
+            .map(|g| g.rms_deg);
+        let mapped = row.source == Source::Mapped;
+        t.push_row(vec![
+            Cell::text(format!("{} ({:?})", row.hand, row.scheme)),
+            Cell::text(format!(
+                "{} ({:.0} mm)",
+                row.object,
+                2000.0 * row.cylinder.radius
+            )),
+            Cell::text(row.source.name()),
+            Cell::int(row.grasps as i64),
+            Cell::percent(row.closed_share, 0),
+            Cell::text(format!(
+                "{:.1} of {}",
+                row.mean_fingers_on_object,
+                row.fingers.len()
+            )),
+            Cell::percent(row.finger_collision_share, 0),
+            Cell::percent(row.neighbour_contact_share, 0),
+            match (mapped, gap) {
+                (true, Some(g)) => Cell::real(g, 1),
+                _ => Cell::text(""),
+            },
+        ])?;
+    }
+    Ok(t)
+}
+
 /// Fig. 6: the smoothed log-likelihood of each grasp model over one car grasp.
 pub fn fig6_chart(r: &LfdResult) -> LineChart {
     let f = &r.fig6;
@@ -289,6 +345,9 @@ pub fn section(report: &mut Report, r: &LfdResult, out: &Path) -> Result<(), Rep
         None,
     )?);
     s.table(mapping_table(r)?);
+    if let Some(sim) = &r.simulation {
+        s.table(simulation_table(r.seed, sim)?);
+    }
     for (image, caption) in &figures {
         s.figure(image, caption.clone());
     }
@@ -321,6 +380,7 @@ mod tests {
             titles.iter().any(|t| t.starts_with("Table II:")),
             "{titles:?}"
         );
+        assert!(titles.iter().any(|t| t.contains("in MuJoCo")), "{titles:?}");
         for stem in ["lfd_fig6", "lfd_table_i", "lfd_table_ii"] {
             assert!(dir.path().join(format!("{stem}.png")).exists());
         }

@@ -9,6 +9,7 @@ use tactus_grasp::demonstration::recognise::RecogniserParams;
 
 use super::human::{Anatomy, Posture};
 use super::mapping::MappingConfig;
+use super::simulate::SimulationConfig;
 use crate::error::ExperimentError;
 
 /// How a grasp is shaped: the posture at the largest aperture of the preshape and at the
@@ -210,6 +211,8 @@ pub struct LfdConfig {
     pub recogniser: RecogniserParams,
     pub posture: PostureParams,
     pub mapping: MappingConfig,
+    /// The MuJoCo check of the mapped power grasps (sections VII-B and VIII).
+    pub simulation: SimulationConfig,
 }
 
 impl Default for LfdConfig {
@@ -225,6 +228,7 @@ impl Default for LfdConfig {
             recogniser: RecogniserParams::default(),
             posture: PostureParams::default(),
             mapping: MappingConfig::default(),
+            simulation: SimulationConfig::default(),
         }
     }
 }
@@ -237,6 +241,9 @@ impl LfdConfig {
         self.discretise.validate()?;
         self.recogniser.validate()?;
         self.mapping.validate()?;
+        if self.simulation.min_fingers == Some(0) {
+            return bad("simulation.min_fingers must be at least 1".into());
+        }
         if self.train_per_grasp == 0 || self.test_per_grasp == 0 {
             return bad("train_per_grasp and test_per_grasp must be at least 1".into());
         }

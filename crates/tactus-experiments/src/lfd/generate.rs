@@ -92,14 +92,22 @@ fn add(a: &Posture, b: &Posture) -> Posture {
     a.map(|v, i, k| v + d[i][k])
 }
 
-/// Demonstration `i` of `grasp` in `set`.
-pub fn demonstration(
-    cfg: &LfdConfig,
-    seed: u64,
-    set: Set,
-    grasp: Grasp,
-    i: usize,
-) -> Demonstration {
+/// What shapes demonstration `i` of `grasp` in `set` before the tracker samples it: the
+/// person's hand, the reach's timing, its postures at the widest grip and at completion, and
+/// the stream the rest of its draws come from.
+pub struct Plan {
+    pub hand_length: f64,
+    pub duration: f64,
+    pub start: f64,
+    pub peak: f64,
+    pub open: Posture,
+    /// The posture at the grasp's completion: what the demonstrator's hand ends in.
+    pub closed: Posture,
+    rng: ChaCha8Rng,
+}
+
+/// The plan of demonstration `i` of `grasp` in `set` (the draws [`demonstration`] makes first).
+pub fn plan(cfg: &LfdConfig, seed: u64, set: Set, grasp: Grasp, i: usize) -> Plan {
     let m = &cfg.motion;
     let who = person(cfg, seed, i % m.persons);
     let index = ((set as u64) << 32) | ((grasp.index() as u64) << 16) | i as u64;
@@ -119,6 +127,36 @@ pub fn demonstration(
         &add(&shape.closed, own),
         &jitter(&mut rng, m.trial_posture_sd_deg),
     );
+    Plan {
+        hand_length: who.hand_length,
+        duration,
+        start,
+        peak,
+        open,
+        closed,
+        rng,
+    }
+}
+
+/// Demonstration `i` of `grasp` in `set`.
+pub fn demonstration(
+    cfg: &LfdConfig,
+    seed: u64,
+    set: Set,
+    grasp: Grasp,
+    i: usize,
+) -> Demonstration {
+    let m = &cfg.motion;
+    let Plan {
+        hand_length,
+        duration,
+        start,
+        peak,
+        open,
+        closed,
+        mut rng,
+    } = plan(cfg, seed, set, grasp, i);
+    let shape = cfg.grasps.get(grasp);
     let mut z = || normal(&mut rng);
     let object = m.object.map(|v| v + m.object_sd * z());
     let wrist = shape
@@ -135,7 +173,7 @@ pub fn demonstration(
         let angles = wrist.map(|w| s * w);
         let rot = rotation(angles);
         let p = posture_at(&m.rest, &open, &closed, start, peak, u);
-        let local = cfg.anatomy.sensors(who.hand_length, &p);
+        let local = cfg.anatomy.sensors(hand_length, &p);
         let mut z = || normal(&mut rng);
         let noisy = |v: [f64; 3], z: &mut dyn FnMut() -> f64| v.map(|x| x + t.position_sd * z());
         let fingers = local.map(|l| {

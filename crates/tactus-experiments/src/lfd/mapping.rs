@@ -9,7 +9,7 @@ use rand::Rng;
 use rand_distr::StandardNormal;
 use serde::{Deserialize, Serialize};
 use tactus_grasp::demonstration::Grasp;
-use tactus_learn::mlp::{Mlp, MlpParams};
+use tactus_learn::mlp::{Mlp, MlpModel, MlpParams};
 use tactus_learn::rows::RowMatrix;
 
 use super::config::LfdConfig;
@@ -213,6 +213,15 @@ fn rms(errors: impl Iterator<Item = f64>) -> f64 {
 
 /// Trains one hand's network on a few paired poses and measures it on held-out ones.
 pub fn run(cfg: &LfdConfig, seed: u64, scheme: Scheme) -> Result<HandMapping, ExperimentError> {
+    run_with_net(cfg, seed, scheme).map(|(m, _)| m)
+}
+
+/// [`run`], and the trained network (its outputs in degrees, in [`Scheme::joints`] order).
+pub fn run_with_net(
+    cfg: &LfdConfig,
+    seed: u64,
+    scheme: Scheme,
+) -> Result<(HandMapping, MlpModel), ExperimentError> {
     let mc = &cfg.mapping;
     let hidden = match scheme {
         Scheme::Robonaut => mc.robonaut_hidden,
@@ -244,7 +253,7 @@ pub fn run(cfg: &LfdConfig, seed: u64, scheme: Scheme) -> Result<HandMapping, Ex
     let baseline = rms(yv
         .iter()
         .flat_map(|y| y.iter().zip(&mean).map(|(a, b)| a - b)));
-    Ok(HandMapping {
+    let mapping = HandMapping {
         scheme,
         joints: joints.into_iter().map(String::from).collect(),
         hidden,
@@ -255,5 +264,14 @@ pub fn run(cfg: &LfdConfig, seed: u64, scheme: Scheme) -> Result<HandMapping, Ex
         mean_baseline_rms_deg: baseline,
         training_mse: net.training_mse,
         epochs: net.epochs,
-    })
+    };
+    Ok((mapping, net))
+}
+
+/// Root-mean-square difference of two sets of postures (degrees), over every joint.
+pub fn rms_between(a: &[Vec<f64>], b: &[Vec<f64>]) -> f64 {
+    rms(a
+        .iter()
+        .zip(b)
+        .flat_map(|(p, q)| p.iter().zip(q).map(|(x, y)| x - y)))
 }

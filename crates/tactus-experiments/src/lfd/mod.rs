@@ -8,6 +8,7 @@ pub mod config;
 pub mod generate;
 pub mod human;
 pub mod mapping;
+pub mod simulate;
 
 use std::path::Path;
 
@@ -23,6 +24,7 @@ use tactus_grasp::demonstration::tracker::Demonstration;
 pub use config::LfdConfig;
 pub use generate::Set;
 pub use mapping::{HandMapping, Scheme};
+pub use simulate::SimulationResult;
 
 use crate::error::ExperimentError;
 
@@ -173,6 +175,10 @@ pub struct LfdResult {
     pub fig6: LikelihoodTrace,
     /// Section VII-B: held-out joint error of each hand's mapping.
     pub mapping: Vec<HandMapping>,
+    /// Sections VII-B and VIII in MuJoCo: the power grasps' mapped and teacher postures driven
+    /// on the simulated hands ([`simulate`]). Absent for recorded demonstrations, whose true
+    /// postures (the teacher's input) are unknown.
+    pub simulation: Option<SimulationResult>,
 }
 
 /// The grasp of a demonstration, or an error naming it (training needs labels).
@@ -288,16 +294,29 @@ pub fn run(cfg: &LfdConfig, seed: u64) -> Result<LfdResult, ExperimentError> {
     cfg.validate()?;
     let train_demos = generate::demonstrations(cfg, seed, Set::Train, cfg.train_per_grasp);
     let test_demos = generate::demonstrations(cfg, seed, Set::Test, cfg.test_per_grasp);
-    evaluate(cfg, seed, &train_demos, &test_demos)
+    let (mut r, nets) = evaluate_with_nets(cfg, seed, &train_demos, &test_demos)?;
+    r.simulation = Some(simulate::run(cfg, seed, &nets)?);
+    Ok(r)
 }
 
-/// The experiment on given demonstrations (generated or read from recordings).
+/// The experiment on given demonstrations (generated or read from recordings), without the
+/// simulation (which needs the demonstrations' true postures).
 pub fn evaluate(
     cfg: &LfdConfig,
     seed: u64,
     train_demos: &[Demonstration],
     test_demos: &[Demonstration],
 ) -> Result<LfdResult, ExperimentError> {
+    evaluate_with_nets(cfg, seed, train_demos, test_demos).map(|(r, _)| r)
+}
+
+/// [`evaluate`], and each scheme's trained mapping network.
+fn evaluate_with_nets(
+    cfg: &LfdConfig,
+    seed: u64,
+    train_demos: &[Demonstration],
+    test_demos: &[Demonstration],
+) -> Result<(LfdResult, Vec<(Scheme, tactus_learn::mlp::MlpModel)>), ExperimentError> {
     let train_obs = all_observations(cfg, train_demos)?;
     let test_obs = all_observations(cfg, test_demos)?;
     let models = train_models(cfg, train_demos, &train_obs, object_names(), Grasp::index)?;
@@ -361,17 +380,20 @@ pub fn evaluate(
             .sum::<f64>()
             / n,
     };
-    let mapping = Scheme::ALL
-        .iter()
-        .map(|&s| mapping::run(cfg, seed, s))
-        .collect::<Result<Vec<_>, _>>()?;
+    let mut mapping = Vec::new();
+    let mut nets = Vec::new();
+    for s in Scheme::ALL {
+        let (m, net) = mapping::run_with_net(cfg, seed, s)?;
+        mapping.push(m);
+        nets.push((s, net));
+    }
     let fig6 = fig6.ok_or_else(|| {
         ExperimentError::Params(
             "no test demonstration of the large diameter grasp (car) for Fig. 6".into(),
         )
     })?;
     let table = |t: [[usize; 4]; 4]| t.iter().map(|r| r.to_vec()).collect();
-    Ok(LfdResult {
+    let result = LfdResult {
         seed,
         train_per_grasp: cfg.train_per_grasp,
         test_per_grasp: cfg.test_per_grasp,
@@ -395,7 +417,9 @@ pub fn evaluate(
         observations,
         fig6,
         mapping,
-    })
+        simulation: None,
+    };
+    Ok((result, nets))
 }
 
 /// Writes `lfd.json` into `dir`.

@@ -106,6 +106,22 @@ fn the_experiment_recognises_grasps_well_above_chance() {
             m.mean_baseline_rms_deg
         );
     }
+    // The simulation drives both postures of both power grasps on the hands of all three
+    // schemes, every held-out demonstration once.
+    let sim = r.simulation.as_ref().unwrap();
+    assert_eq!(sim.rows.len(), 3 * 2 * 2);
+    assert_eq!(sim.runs, 3 * 2 * 2 * 3);
+    for row in &sim.rows {
+        assert_eq!(row.grasps, 3);
+        assert!(matches!(
+            row.grasp,
+            Grasp::LargeDiameter | Grasp::SmallDiameter
+        ));
+        assert!((0.0..=1.0).contains(&row.closed_share));
+        assert!((0.0..=1.0).contains(&row.finger_collision_share));
+        assert_eq!(row.finger_contact_share.len(), row.fingers.len());
+        assert!(row.mean_fingers_on_object <= row.fingers.len() as f64);
+    }
     let again = run(&small(), 5).unwrap();
     assert_eq!(r, again);
 }
@@ -157,6 +173,28 @@ fn full_size_figures() {
             println!(
                 "  {:?}: {:.1} deg (baseline {:.1})",
                 m.scheme, m.rms_all_deg, m.mean_baseline_rms_deg
+            );
+        }
+        let sim = r.simulation.as_ref().unwrap();
+        for row in &sim.rows {
+            println!(
+                "  sim {:?} {:?} {}: closed {:.2} collided {:.2} side {:.2} fingers {:.2} {:?} pairs {:?} moved {:.3}",
+                row.scheme,
+                row.source,
+                row.object,
+                row.closed_share,
+                row.finger_collision_share,
+                row.neighbour_contact_share,
+                row.mean_fingers_on_object,
+                row.finger_contact_share,
+                row.finger_pairs,
+                row.mean_object_moved
+            );
+        }
+        for g in &sim.gaps {
+            println!(
+                "  gap {:?} {:?}: {:.1} deg, mapped {:.0?} teacher {:.0?}",
+                g.scheme, g.grasp, g.rms_deg, g.mean_mapped_deg, g.mean_teacher_deg
             );
         }
     }

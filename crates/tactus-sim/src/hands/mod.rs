@@ -31,11 +31,23 @@ pub enum BuiltinHand {
     /// The PSYONIC Ability Hand-like five-finger hand: six motors, fingertip pressure sensors
     /// (paper 000).
     Ability,
+    /// The BarrettHand BH8-282-like three-finger hand: two coupled joints a finger, a spread
+    /// motor (paper 004).
+    Barrett,
+    /// The Robonaut-like five-finger hand: twelve hand motors and a two-joint wrist (paper 004).
+    Robonaut,
 }
 
 impl BuiltinHand {
     /// Every built-in hand, in listing order.
-    pub const ALL: [BuiltinHand; 4] = [Self::Sdh, Self::Reflex1, Self::Reflex2, Self::Ability];
+    pub const ALL: [BuiltinHand; 6] = [
+        Self::Sdh,
+        Self::Reflex1,
+        Self::Reflex2,
+        Self::Ability,
+        Self::Barrett,
+        Self::Robonaut,
+    ];
 
     /// The name the hand goes by on the command line and in records.
     pub fn name(self) -> &'static str {
@@ -44,6 +56,8 @@ impl BuiltinHand {
             Self::Reflex1 => "reflex1",
             Self::Reflex2 => "reflex2",
             Self::Ability => "ability",
+            Self::Barrett => "barrett",
+            Self::Robonaut => "robonaut",
         }
     }
 
