@@ -61,6 +61,8 @@ pub fn summary_table(r: &LfdResult) -> Result<Table, ReportError> {
     .with_note(
         "Faithful: Eq. 1 features, Eq. 2 symbols, five-state left-to-right HMMs, Eq. 3-5. \
          Posture: a multinomial logistic regression on Eq. 1's nine values (beyond the paper). \
+         Combined: the posture recogniser early, the HMMs once they have enough observations \
+         (the switch chosen on seeds 2-4). \
          Coarse: the large and small diameter grasps as one class (the paper's future work), \
          either the four-class decisions judged in three classes or three HMMs trained on the \
          merged classes.",
@@ -68,7 +70,11 @@ pub fn summary_table(r: &LfdResult) -> Result<Table, ReportError> {
     let pct = |v: f64, paper: Option<f64>| {
         Cell::compared(Value::percent(v, 0), paper.map(|p| Value::percent(p, 0)))
     };
-    let rows: [(&str, &str, f64, f64, bool); 6] = [
+    let combined = format!(
+        "combined: posture until the HMMs have {} observations",
+        r.combined.switch_observations
+    );
+    let rows: [(&str, &str, f64, f64, bool); 7] = [
         (
             "faithful HMMs",
             "4",
@@ -81,6 +87,13 @@ pub fn summary_table(r: &LfdResult) -> Result<Table, ReportError> {
             "4",
             r.improved.complete.accuracy,
             r.improved.half.accuracy,
+            false,
+        ),
+        (
+            combined.as_str(),
+            "4",
+            r.combined.recognition.complete.accuracy,
+            r.combined.recognition.half.accuracy,
             false,
         ),
         (
@@ -163,7 +176,8 @@ pub fn mapping_table(r: &LfdResult) -> Result<Table, ReportError> {
 pub fn simulation_table(seed: u64, sim: &SimulationResult) -> Result<Table, ReportError> {
     let mut t = Table::new(
         format!(
-            "Paper 004 sections VII-B and VIII in MuJoCo: held-out power grasps driven on the              simulated hands (seed {seed})"
+            "Paper 004 sections VII-B and VIII in MuJoCo: held-out power grasps driven on the \
+             simulated hands (seed {seed})"
         ),
         [
             "hand (scheme)",
@@ -178,7 +192,13 @@ pub fn simulation_table(seed: u64, sim: &SimulationResult) -> Result<Table, Repo
         ],
     )
     .with_note(
-        "Each test demonstration's posture at completion, mapped by the network from the          glove's features or by the demonstrator's correspondence from the true human posture          (teacher), drives the hand palm up from open at its motors' speeds around a held          cylinder lying across the palm (the car: 8 cm, the glass: 6 cm). Closed: every finger          touches the cylinder at the end. Running into each other: two fingers that are not          side by side touched during the move (section VIII's locking); neighbours touching:          side contact of adjacent fingers. Rerun: tactus lfd map --seed N.",
+        "Each test demonstration's posture at completion, mapped by the network from the glove's \
+         features or by the demonstrator's correspondence from the true human posture (teacher), \
+         drives the hand palm up from open at its motors' speeds around a held cylinder lying \
+         across the palm (the car: 8 cm, the glass: 6 cm). Closed: every finger touches the \
+         cylinder at the end. Running into each other: two fingers that are not side by side \
+         touched during the move (section VIII's locking); neighbours touching: side contact of \
+         adjacent fingers. Rerun: tactus lfd map --seed N.",
     );
     for row in &sim.rows {
         let gap = sim

@@ -213,6 +213,10 @@ pub struct LfdConfig {
     pub mapping: MappingConfig,
     /// The MuJoCo check of the mapped power grasps (sections VII-B and VIII).
     pub simulation: SimulationConfig,
+    /// Beyond the paper: the combined recogniser trusts the HMMs once they have this many
+    /// observations, the posture recogniser before (chosen on seeds 2-4, see
+    /// `lfd::tests::combined_switch_on_tuning_seeds`).
+    pub combined_switch_observations: usize,
 }
 
 impl Default for LfdConfig {
@@ -229,6 +233,7 @@ impl Default for LfdConfig {
             posture: PostureParams::default(),
             mapping: MappingConfig::default(),
             simulation: SimulationConfig::default(),
+            combined_switch_observations: 12,
         }
     }
 }

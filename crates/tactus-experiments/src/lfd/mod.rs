@@ -113,6 +113,32 @@ impl Recognition {
     }
 }
 
+/// Beyond the paper: the posture recogniser while the HMMs have seen fewer than
+/// `switch_observations` observations, the faithful HMMs from then on (the HMMs need the
+/// closing movement, the posture recogniser only where the fingers are; Tables I and II).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CombinedResult {
+    pub switch_observations: usize,
+    pub recognition: Recognition,
+}
+
+/// The combined recogniser's decision at time `t`: the HMMs' once they have `switch`
+/// observations by then, the posture recogniser's before.
+pub fn combined_decision(
+    obs: &[Observation],
+    run: &HmmRun,
+    posture: Option<usize>,
+    t: f64,
+    switch: usize,
+) -> Option<usize> {
+    let seen = obs.iter().take_while(|o| o.time <= t + 1e-9).count();
+    if seen >= switch {
+        decision_at(obs, &run.steps, t)
+    } else {
+        posture
+    }
+}
+
 /// The coarse hierarchy's figures (beyond the paper, its section VIII's future work).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct CoarseResult {
@@ -170,6 +196,8 @@ pub struct LfdResult {
     pub paper_table_ii: Vec<Vec<usize>>,
     /// Beyond the paper: the posture recogniser on the same demonstrations.
     pub improved: Recognition,
+    /// Beyond the paper: the posture recogniser early, the HMMs late.
+    pub combined: CombinedResult,
     pub coarse: CoarseResult,
     pub observations: ObservationStats,
     pub fig6: LikelihoodTrace,
@@ -324,13 +352,11 @@ fn evaluate_with_nets(
     let mut faithful = Vec::new();
     let mut seq_lens = Vec::new();
     let mut fig6 = None;
+    let mut runs = Vec::with_capacity(test_demos.len());
     for (d, o) in test_demos.iter().zip(&test_obs) {
-        let HmmRun {
-            complete: c,
-            half: h,
-            steps,
-        } = hmm_decisions(&models, d, o)?;
-        faithful.push((c, h));
+        let run = hmm_decisions(&models, d, o)?;
+        faithful.push((run.complete, run.half));
+        let steps = &run.steps;
         if let Some(s) = steps.last() {
             seq_lens.push(s.seq_len as f64);
         }
@@ -345,6 +371,7 @@ fn evaluate_with_nets(
                 completion_time: d.completion_time(),
             });
         }
+        runs.push(run);
     }
     let faithful = Recognition::from_decisions(&truth, &faithful);
     let posture = train_posture(cfg, train_demos)?;
@@ -352,6 +379,23 @@ fn evaluate_with_nets(
         .iter()
         .map(|d| posture_decisions(&posture, d))
         .collect::<Result<_, _>>()?;
+    let switch = cfg.combined_switch_observations;
+    let combined: Vec<_> = test_demos
+        .iter()
+        .zip(&test_obs)
+        .zip(runs.iter().zip(&improved))
+        .map(|((d, o), (run, p))| {
+            let done = d.completion_time();
+            (
+                combined_decision(o, run, p.0, done, switch),
+                combined_decision(o, run, p.1, done / 2.0, switch),
+            )
+        })
+        .collect();
+    let combined = CombinedResult {
+        switch_observations: switch,
+        recognition: Recognition::from_decisions(&truth, &combined),
+    };
     let improved = Recognition::from_decisions(&truth, &improved);
     let coarse_names: Vec<String> = Grasp::COARSE_NAMES.map(String::from).to_vec();
     let merged = train_models(
@@ -414,6 +458,7 @@ fn evaluate_with_nets(
         paper_table_i: table(PAPER_TABLE_I),
         paper_table_ii: table(PAPER_TABLE_II),
         improved,
+        combined,
         observations,
         fig6,
         mapping,

@@ -158,6 +158,9 @@ pub struct SimulationResult {
     pub runs: usize,
 }
 
+/// Joint angles of several postures, degrees, one row a posture.
+type Postures = Vec<Vec<f64>>;
+
 /// The postures of one scheme for one grasp's test demonstrations: mapped and teacher, degrees.
 fn postures(
     cfg: &LfdConfig,
@@ -165,7 +168,7 @@ fn postures(
     scheme: Scheme,
     net: &MlpModel,
     grasp: Grasp,
-) -> Result<(Vec<Vec<f64>>, Vec<Vec<f64>>), ExperimentError> {
+) -> Result<(Postures, Postures), ExperimentError> {
     let to_learn =
         |e: tactus_learn::LearnError| ExperimentError::from(tactus_grasp::GraspError::from(e));
     let (mut mapped, mut teacher) = (Vec::new(), Vec::new());

@@ -162,6 +162,14 @@ fn full_size_figures() {
             r.observations.mean_seq_len_at_completion
         );
         println!(
+            "  combined (switch {}): complete {:.2} half {:.2}, coarse {:.2} / {:.2}",
+            r.combined.switch_observations,
+            r.combined.recognition.complete.accuracy,
+            r.combined.recognition.half.accuracy,
+            r.combined.recognition.coarse_complete_accuracy,
+            r.combined.recognition.coarse_half_accuracy
+        );
+        println!(
             "  I {:?} undecided {:?}",
             r.complete_confusion.counts, r.complete_confusion.undecided
         );
@@ -197,5 +205,40 @@ fn full_size_figures() {
                 g.scheme, g.grasp, g.rms_deg, g.mean_mapped_deg, g.mean_teacher_deg
             );
         }
+    }
+}
+
+/// Beyond the paper: the combined recogniser's switch, chosen on seeds 2-4 (never seed 1):
+/// prints, for each switch, the mean accuracy at completion and at half completion
+/// (`cargo test -p tactus-experiments --lib combined_switch -- --ignored --nocapture`).
+#[test]
+#[ignore]
+fn combined_switch_on_tuning_seeds() {
+    let seeds = [2u64, 3, 4];
+    let data: Vec<_> = seeds
+        .iter()
+        .map(|&s| {
+            let cfg = LfdConfig::default();
+            (
+                generate::demonstrations(&cfg, s, Set::Train, cfg.train_per_grasp),
+                generate::demonstrations(&cfg, s, Set::Test, cfg.test_per_grasp),
+            )
+        })
+        .collect();
+    for k in 0..=16 {
+        let cfg = LfdConfig {
+            combined_switch_observations: k,
+            ..LfdConfig::default()
+        };
+        let (mut c, mut h) = (0.0, 0.0);
+        for (s, (train, test)) in seeds.iter().zip(&data) {
+            let r = evaluate(&cfg, *s, train, test).unwrap();
+            c += r.combined.recognition.complete.accuracy / 3.0;
+            h += r.combined.recognition.half.accuracy / 3.0;
+        }
+        println!(
+            "switch {k:2}: complete {c:.3} half {h:.3} mean {:.3}",
+            (c + h) / 2.0
+        );
     }
 }
