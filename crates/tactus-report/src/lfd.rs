@@ -184,11 +184,11 @@ pub fn simulation_table(seed: u64, sim: &SimulationResult) -> Result<Table, Repo
             "object (cylinder)",
             "posture",
             "grasps",
-            "closed (all fingers on it)",
-            "fingers on the object",
-            "fingers running into each other",
-            "neighbours touching",
-            "RMS mapped - teacher (deg)",
+            "closed",
+            "fingers on it",
+            "fingers ran into each other",
+            "neighbours touched",
+            "mapped - teacher (deg RMS)",
         ],
     )
     .with_note(
@@ -196,8 +196,8 @@ pub fn simulation_table(seed: u64, sim: &SimulationResult) -> Result<Table, Repo
          features or by the demonstrator's correspondence from the true human posture (teacher), \
          drives the hand palm up from open at its motors' speeds around a held cylinder lying \
          across the palm (the car: 8 cm, the glass: 6 cm). Closed: every finger touches the \
-         cylinder at the end. Running into each other: two fingers that are not side by side \
-         touched during the move (section VIII's locking); neighbours touching: side contact of \
+         cylinder at the end. Ran into each other: two fingers that are not side by side \
+         touched during the move (section VIII's locking); neighbours touched: side contact of \
          adjacent fingers. Rerun: tactus lfd map --seed N.",
     );
     for row in &sim.rows {
