@@ -4,7 +4,8 @@
 //! one grasp (Fig. 6) and the confusion matrices as images.
 use std::path::Path;
 
-use tactus_experiments::lfd::{Confusion, LfdResult};
+use tactus_experiments::lfd::simulate::Source;
+use tactus_experiments::lfd::{Confusion, LfdResult, SimulationResult};
 
 use crate::error::ReportError;
 use crate::html::{Headline, Report};
@@ -60,6 +61,8 @@ pub fn summary_table(r: &LfdResult) -> Result<Table, ReportError> {
     .with_note(
         "Faithful: Eq. 1 features, Eq. 2 symbols, five-state left-to-right HMMs, Eq. 3-5. \
          Posture: a multinomial logistic regression on Eq. 1's nine values (beyond the paper). \
+         Combined: the posture recogniser early, the HMMs once they have enough observations \
+         (the switch chosen on seeds 2-4). \
          Coarse: the large and small diameter grasps as one class (the paper's future work), \
          either the four-class decisions judged in three classes or three HMMs trained on the \
          merged classes.",
@@ -67,7 +70,11 @@ pub fn summary_table(r: &LfdResult) -> Result<Table, ReportError> {
     let pct = |v: f64, paper: Option<f64>| {
         Cell::compared(Value::percent(v, 0), paper.map(|p| Value::percent(p, 0)))
     };
-    let rows: [(&str, &str, f64, f64, bool); 6] = [
+    let combined = format!(
+        "combined: posture until the HMMs have {} observations",
+        r.combined.switch_observations
+    );
+    let rows: [(&str, &str, f64, f64, bool); 7] = [
         (
             "faithful HMMs",
             "4",
@@ -80,6 +87,13 @@ pub fn summary_table(r: &LfdResult) -> Result<Table, ReportError> {
             "4",
             r.improved.complete.accuracy,
             r.improved.half.accuracy,
+            false,
+        ),
+        (
+            combined.as_str(),
+            "4",
+            r.combined.recognition.complete.accuracy,
+            r.combined.recognition.half.accuracy,
             false,
         ),
         (
@@ -152,6 +166,68 @@ pub fn mapping_table(r: &LfdResult) -> Result<Table, ReportError> {
             Cell::real(m.rms_all_deg, 1),
             Cell::text(format!("{worst:.1} ({wname})")),
             Cell::real(m.mean_baseline_rms_deg, 1),
+        ])?;
+    }
+    Ok(t)
+}
+
+/// The MuJoCo check of the mapped power grasps (sections VII-B and VIII), one row a scheme,
+/// object and posture source, of the run seeded by `seed`.
+pub fn simulation_table(seed: u64, sim: &SimulationResult) -> Result<Table, ReportError> {
+    let mut t = Table::new(
+        format!(
+            "Paper 004 sections VII-B and VIII in MuJoCo: held-out power grasps driven on the \
+             simulated hands (seed {seed})"
+        ),
+        [
+            "hand (scheme)",
+            "object (cylinder)",
+            "posture",
+            "grasps",
+            "closed",
+            "fingers on it",
+            "fingers ran into each other",
+            "neighbours touched",
+            "mapped - teacher (deg RMS)",
+        ],
+    )
+    .with_note(
+        "Each test demonstration's posture at completion, mapped by the network from the glove's \
+         features or by the demonstrator's correspondence from the true human posture (teacher), \
+         drives the hand palm up from open at its motors' speeds around a held cylinder lying \
+         across the palm (the car: 8 cm, the glass: 6 cm). Closed: every finger touches the \
+         cylinder at the end. Ran into each other: two fingers that are not side by side \
+         touched during the move (section VIII's locking); neighbours touched: side contact of \
+         adjacent fingers. Rerun: tactus lfd map --seed N.",
+    );
+    for row in &sim.rows {
+        let gap = sim
+            .gaps
+            .iter()
+            .find(|g| g.scheme == row.scheme && g.grasp == row.grasp)
+            .map(|g| g.rms_deg);
+        let mapped = row.source == Source::Mapped;
+        t.push_row(vec![
+            Cell::text(format!("{} ({:?})", row.hand, row.scheme)),
+            Cell::text(format!(
+                "{} ({:.0} mm)",
+                row.object,
+                2000.0 * row.cylinder.radius
+            )),
+            Cell::text(row.source.name()),
+            Cell::int(row.grasps as i64),
+            Cell::percent(row.closed_share, 0),
+            Cell::text(format!(
+                "{:.1} of {}",
+                row.mean_fingers_on_object,
+                row.fingers.len()
+            )),
+            Cell::percent(row.finger_collision_share, 0),
+            Cell::percent(row.neighbour_contact_share, 0),
+            match (mapped, gap) {
+                (true, Some(g)) => Cell::real(g, 1),
+                _ => Cell::text(""),
+            },
         ])?;
     }
     Ok(t)
@@ -289,6 +365,9 @@ pub fn section(report: &mut Report, r: &LfdResult, out: &Path) -> Result<(), Rep
         None,
     )?);
     s.table(mapping_table(r)?);
+    if let Some(sim) = &r.simulation {
+        s.table(simulation_table(r.seed, sim)?);
+    }
     for (image, caption) in &figures {
         s.figure(image, caption.clone());
     }
@@ -321,6 +400,7 @@ mod tests {
             titles.iter().any(|t| t.starts_with("Table II:")),
             "{titles:?}"
         );
+        assert!(titles.iter().any(|t| t.contains("in MuJoCo")), "{titles:?}");
         for stem in ["lfd_fig6", "lfd_table_i", "lfd_table_ii"] {
             assert!(dir.path().join(format!("{stem}.png")).exists());
         }

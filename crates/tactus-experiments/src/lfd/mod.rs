@@ -8,6 +8,7 @@ pub mod config;
 pub mod generate;
 pub mod human;
 pub mod mapping;
+pub mod simulate;
 
 use std::path::Path;
 
@@ -23,6 +24,7 @@ use tactus_grasp::demonstration::tracker::Demonstration;
 pub use config::LfdConfig;
 pub use generate::Set;
 pub use mapping::{HandMapping, Scheme};
+pub use simulate::SimulationResult;
 
 use crate::error::ExperimentError;
 
@@ -111,6 +113,32 @@ impl Recognition {
     }
 }
 
+/// Beyond the paper: the posture recogniser while the HMMs have seen fewer than
+/// `switch_observations` observations, the faithful HMMs from then on (the HMMs need the
+/// closing movement, the posture recogniser only where the fingers are; Tables I and II).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CombinedResult {
+    pub switch_observations: usize,
+    pub recognition: Recognition,
+}
+
+/// The combined recogniser's decision at time `t`: the HMMs' once they have `switch`
+/// observations by then, the posture recogniser's before.
+pub fn combined_decision(
+    obs: &[Observation],
+    run: &HmmRun,
+    posture: Option<usize>,
+    t: f64,
+    switch: usize,
+) -> Option<usize> {
+    let seen = obs.iter().take_while(|o| o.time <= t + 1e-9).count();
+    if seen >= switch {
+        decision_at(obs, &run.steps, t)
+    } else {
+        posture
+    }
+}
+
 /// The coarse hierarchy's figures (beyond the paper, its section VIII's future work).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct CoarseResult {
@@ -168,11 +196,17 @@ pub struct LfdResult {
     pub paper_table_ii: Vec<Vec<usize>>,
     /// Beyond the paper: the posture recogniser on the same demonstrations.
     pub improved: Recognition,
+    /// Beyond the paper: the posture recogniser early, the HMMs late.
+    pub combined: CombinedResult,
     pub coarse: CoarseResult,
     pub observations: ObservationStats,
     pub fig6: LikelihoodTrace,
     /// Section VII-B: held-out joint error of each hand's mapping.
     pub mapping: Vec<HandMapping>,
+    /// Sections VII-B and VIII in MuJoCo: the power grasps' mapped and teacher postures driven
+    /// on the simulated hands ([`simulate`]). Absent for recorded demonstrations, whose true
+    /// postures (the teacher's input) are unknown.
+    pub simulation: Option<SimulationResult>,
 }
 
 /// The grasp of a demonstration, or an error naming it (training needs labels).
@@ -288,16 +322,29 @@ pub fn run(cfg: &LfdConfig, seed: u64) -> Result<LfdResult, ExperimentError> {
     cfg.validate()?;
     let train_demos = generate::demonstrations(cfg, seed, Set::Train, cfg.train_per_grasp);
     let test_demos = generate::demonstrations(cfg, seed, Set::Test, cfg.test_per_grasp);
-    evaluate(cfg, seed, &train_demos, &test_demos)
+    let (mut r, nets) = evaluate_with_nets(cfg, seed, &train_demos, &test_demos)?;
+    r.simulation = Some(simulate::run(cfg, seed, &nets)?);
+    Ok(r)
 }
 
-/// The experiment on given demonstrations (generated or read from recordings).
+/// The experiment on given demonstrations (generated or read from recordings), without the
+/// simulation (which needs the demonstrations' true postures).
 pub fn evaluate(
     cfg: &LfdConfig,
     seed: u64,
     train_demos: &[Demonstration],
     test_demos: &[Demonstration],
 ) -> Result<LfdResult, ExperimentError> {
+    evaluate_with_nets(cfg, seed, train_demos, test_demos).map(|(r, _)| r)
+}
+
+/// [`evaluate`], and each scheme's trained mapping network.
+fn evaluate_with_nets(
+    cfg: &LfdConfig,
+    seed: u64,
+    train_demos: &[Demonstration],
+    test_demos: &[Demonstration],
+) -> Result<(LfdResult, Vec<(Scheme, tactus_learn::mlp::MlpModel)>), ExperimentError> {
     let train_obs = all_observations(cfg, train_demos)?;
     let test_obs = all_observations(cfg, test_demos)?;
     let models = train_models(cfg, train_demos, &train_obs, object_names(), Grasp::index)?;
@@ -305,13 +352,11 @@ pub fn evaluate(
     let mut faithful = Vec::new();
     let mut seq_lens = Vec::new();
     let mut fig6 = None;
+    let mut runs = Vec::with_capacity(test_demos.len());
     for (d, o) in test_demos.iter().zip(&test_obs) {
-        let HmmRun {
-            complete: c,
-            half: h,
-            steps,
-        } = hmm_decisions(&models, d, o)?;
-        faithful.push((c, h));
+        let run = hmm_decisions(&models, d, o)?;
+        faithful.push((run.complete, run.half));
+        let steps = &run.steps;
         if let Some(s) = steps.last() {
             seq_lens.push(s.seq_len as f64);
         }
@@ -326,6 +371,7 @@ pub fn evaluate(
                 completion_time: d.completion_time(),
             });
         }
+        runs.push(run);
     }
     let faithful = Recognition::from_decisions(&truth, &faithful);
     let posture = train_posture(cfg, train_demos)?;
@@ -333,6 +379,23 @@ pub fn evaluate(
         .iter()
         .map(|d| posture_decisions(&posture, d))
         .collect::<Result<_, _>>()?;
+    let switch = cfg.combined_switch_observations;
+    let combined: Vec<_> = test_demos
+        .iter()
+        .zip(&test_obs)
+        .zip(runs.iter().zip(&improved))
+        .map(|((d, o), (run, p))| {
+            let done = d.completion_time();
+            (
+                combined_decision(o, run, p.0, done, switch),
+                combined_decision(o, run, p.1, done / 2.0, switch),
+            )
+        })
+        .collect();
+    let combined = CombinedResult {
+        switch_observations: switch,
+        recognition: Recognition::from_decisions(&truth, &combined),
+    };
     let improved = Recognition::from_decisions(&truth, &improved);
     let coarse_names: Vec<String> = Grasp::COARSE_NAMES.map(String::from).to_vec();
     let merged = train_models(
@@ -361,17 +424,20 @@ pub fn evaluate(
             .sum::<f64>()
             / n,
     };
-    let mapping = Scheme::ALL
-        .iter()
-        .map(|&s| mapping::run(cfg, seed, s))
-        .collect::<Result<Vec<_>, _>>()?;
+    let mut mapping = Vec::new();
+    let mut nets = Vec::new();
+    for s in Scheme::ALL {
+        let (m, net) = mapping::run_with_net(cfg, seed, s)?;
+        mapping.push(m);
+        nets.push((s, net));
+    }
     let fig6 = fig6.ok_or_else(|| {
         ExperimentError::Params(
             "no test demonstration of the large diameter grasp (car) for Fig. 6".into(),
         )
     })?;
     let table = |t: [[usize; 4]; 4]| t.iter().map(|r| r.to_vec()).collect();
-    Ok(LfdResult {
+    let result = LfdResult {
         seed,
         train_per_grasp: cfg.train_per_grasp,
         test_per_grasp: cfg.test_per_grasp,
@@ -392,10 +458,13 @@ pub fn evaluate(
         paper_table_i: table(PAPER_TABLE_I),
         paper_table_ii: table(PAPER_TABLE_II),
         improved,
+        combined,
         observations,
         fig6,
         mapping,
-    })
+        simulation: None,
+    };
+    Ok((result, nets))
 }
 
 /// Writes `lfd.json` into `dir`.

@@ -106,6 +106,22 @@ fn the_experiment_recognises_grasps_well_above_chance() {
             m.mean_baseline_rms_deg
         );
     }
+    // The simulation drives both postures of both power grasps on the hands of all three
+    // schemes, every held-out demonstration once.
+    let sim = r.simulation.as_ref().unwrap();
+    assert_eq!(sim.rows.len(), 3 * 2 * 2);
+    assert_eq!(sim.runs, 3 * 2 * 2 * 3);
+    for row in &sim.rows {
+        assert_eq!(row.grasps, 3);
+        assert!(matches!(
+            row.grasp,
+            Grasp::LargeDiameter | Grasp::SmallDiameter
+        ));
+        assert!((0.0..=1.0).contains(&row.closed_share));
+        assert!((0.0..=1.0).contains(&row.finger_collision_share));
+        assert_eq!(row.finger_contact_share.len(), row.fingers.len());
+        assert!(row.mean_fingers_on_object <= row.fingers.len() as f64);
+    }
     let again = run(&small(), 5).unwrap();
     assert_eq!(r, again);
 }
@@ -146,6 +162,14 @@ fn full_size_figures() {
             r.observations.mean_seq_len_at_completion
         );
         println!(
+            "  combined (switch {}): complete {:.2} half {:.2}, coarse {:.2} / {:.2}",
+            r.combined.switch_observations,
+            r.combined.recognition.complete.accuracy,
+            r.combined.recognition.half.accuracy,
+            r.combined.recognition.coarse_complete_accuracy,
+            r.combined.recognition.coarse_half_accuracy
+        );
+        println!(
             "  I {:?} undecided {:?}",
             r.complete_confusion.counts, r.complete_confusion.undecided
         );
@@ -159,5 +183,62 @@ fn full_size_figures() {
                 m.scheme, m.rms_all_deg, m.mean_baseline_rms_deg
             );
         }
+        let sim = r.simulation.as_ref().unwrap();
+        for row in &sim.rows {
+            println!(
+                "  sim {:?} {:?} {}: closed {:.2} collided {:.2} side {:.2} fingers {:.2} {:?} pairs {:?} moved {:.3}",
+                row.scheme,
+                row.source,
+                row.object,
+                row.closed_share,
+                row.finger_collision_share,
+                row.neighbour_contact_share,
+                row.mean_fingers_on_object,
+                row.finger_contact_share,
+                row.finger_pairs,
+                row.mean_object_moved
+            );
+        }
+        for g in &sim.gaps {
+            println!(
+                "  gap {:?} {:?}: {:.1} deg, mapped {:.0?} teacher {:.0?}",
+                g.scheme, g.grasp, g.rms_deg, g.mean_mapped_deg, g.mean_teacher_deg
+            );
+        }
+    }
+}
+
+/// Beyond the paper: the combined recogniser's switch, chosen on seeds 2-4 (never seed 1):
+/// prints, for each switch, the mean accuracy at completion and at half completion
+/// (`cargo test -p tactus-experiments --lib combined_switch -- --ignored --nocapture`).
+#[test]
+#[ignore]
+fn combined_switch_on_tuning_seeds() {
+    let seeds = [2u64, 3, 4];
+    let data: Vec<_> = seeds
+        .iter()
+        .map(|&s| {
+            let cfg = LfdConfig::default();
+            (
+                generate::demonstrations(&cfg, s, Set::Train, cfg.train_per_grasp),
+                generate::demonstrations(&cfg, s, Set::Test, cfg.test_per_grasp),
+            )
+        })
+        .collect();
+    for k in 0..=16 {
+        let cfg = LfdConfig {
+            combined_switch_observations: k,
+            ..LfdConfig::default()
+        };
+        let (mut c, mut h) = (0.0, 0.0);
+        for (s, (train, test)) in seeds.iter().zip(&data) {
+            let r = evaluate(&cfg, *s, train, test).unwrap();
+            c += r.combined.recognition.complete.accuracy / 3.0;
+            h += r.combined.recognition.half.accuracy / 3.0;
+        }
+        println!(
+            "switch {k:2}: complete {c:.3} half {h:.3} mean {:.3}",
+            (c + h) / 2.0
+        );
     }
 }
