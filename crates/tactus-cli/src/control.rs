@@ -44,9 +44,10 @@ pub enum Command {
     /// The trial is trial INDEX of OBJECT in `control table` with the same SEED, so any trial
     /// of the table can be rerun, recorded and replayed alone.
     Run {
-        /// Hand: reflex1 (TakkTile), reflex2 (TakkTile 2) or the path of a description file.
-        #[arg(long, default_value = "reflex2")]
-        hand: String,
+        /// Hand: reflex1 (TakkTile), reflex2 (TakkTile 2) or the path of a description file;
+        /// default: the scenario configuration's (reflex2 in configs/pick_place.toml).
+        #[arg(long)]
+        hand: Option<String>,
         /// Catalog object.
         #[arg(long, default_value = "water_bottle")]
         object: String,
@@ -141,7 +142,7 @@ pub fn run(command: Command) -> Result<()> {
             index,
             record,
         } => run_one(
-            &hand,
+            hand.as_deref(),
             &object,
             controller,
             controller_config.as_deref(),
@@ -187,13 +188,17 @@ fn controller_file(path: &Path, rate_hz: f64) -> Result<ControllerConfig> {
     Ok(c)
 }
 
+/// The scenario configuration; its hand must resolve (a name or a description file), or the
+/// error names the configuration file (the hand is otherwise resolved far from it).
 fn scenario(path: Option<&Path>) -> Result<PickPlaceConfig> {
-    config::load_checked(path, PickPlaceConfig::validate)
+    let cfg: PickPlaceConfig = config::load_checked(path, PickPlaceConfig::validate)?;
+    tactus_sim::HandModel::resolve(&cfg.hand).with_context(|| config::invalid(path))?;
+    Ok(cfg)
 }
 
 #[allow(clippy::too_many_arguments)]
 fn run_one(
-    hand: &str,
+    hand: Option<&str>,
     object: &str,
     controller: ControllerArg,
     controller_config: Option<&Path>,
@@ -203,7 +208,9 @@ fn run_one(
     record: Option<&Path>,
 ) -> Result<()> {
     let mut cfg = scenario(config_path)?;
-    cfg.hand = hand.into();
+    if let Some(hand) = hand {
+        cfg.hand = hand.into();
+    }
     let catalog = Catalog::default_catalog()?;
     let world = control::world(&catalog, &cfg, object)?;
     let c = match controller_config {
@@ -345,6 +352,15 @@ fn replay(
         bail!("--finger counts from 1");
     }
     let rec = Recording::open(path)?;
+    if !rec.complete {
+        eprintln!(
+            "note: {} was not finished (its recorder was killed): replaying the {} cycles written \
+             before, at most {} KiB of messages at the end are lost",
+            path.display(),
+            rec.cycles.len(),
+            tactus_io::mcap::CHUNK_BYTES / 1024
+        );
+    }
     let request = ReplayRequest {
         lowpass_hz: lowpass,
         highpass_hz: highpass,

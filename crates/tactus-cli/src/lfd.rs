@@ -93,8 +93,12 @@ fn load(path: Option<&Path>) -> Result<LfdConfig> {
 fn read_models(path: &Path) -> Result<GraspModels> {
     let text =
         std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
-    serde_json::from_str(&text)
-        .with_context(|| format!("{} is not a grasp model file", path.display()))
+    let models: GraspModels = serde_json::from_str(&text)
+        .with_context(|| format!("{} is not a grasp model file", path.display()))?;
+    models
+        .validate()
+        .with_context(|| format!("{} is not a valid grasp model file", path.display()))?;
+    Ok(models)
 }
 
 pub fn run(cmd: Command) -> Result<()> {

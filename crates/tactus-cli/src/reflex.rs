@@ -119,9 +119,7 @@ struct Collection {
 const COLLECTION_KIND: &str = "grasp-reflex-readings";
 
 fn load_cfg(path: Option<&Path>) -> Result<ReflexConfig> {
-    let c: ReflexConfig = config::load(path)?;
-    c.validate()?;
-    Ok(c)
+    config::load_checked(path, ReflexConfig::validate)
 }
 
 fn world_for(hand: &str, tool: &str, cfg: &ReflexConfig) -> Result<(HandModel, Worlds)> {

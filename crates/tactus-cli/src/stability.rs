@@ -174,7 +174,8 @@ impl DataArgs {
     }
 
     fn params(&self) -> Result<StabilityParams> {
-        let mut p: StabilityParams = config::load(self.config.as_deref())?;
+        let mut p: StabilityParams =
+            config::load_checked(self.config.as_deref(), StabilityParams::validate)?;
         if let Some(s) = self.seed {
             p.seed = s;
         }

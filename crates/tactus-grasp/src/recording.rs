@@ -483,6 +483,10 @@ pub struct Recording {
     pub info: RunInfo,
     pub cycles: Vec<CycleRecord>,
     pub events: Vec<Event>,
+    /// Whether the recorder finished the file. A recording whose process was killed keeps
+    /// every chunk written before the kill and loses at most the last one
+    /// ([`tactus_io::mcap::CHUNK_BYTES`] of messages); it reads with `complete` false.
+    pub complete: bool,
 }
 
 impl Recording {
@@ -514,6 +518,7 @@ impl Recording {
             info,
             cycles,
             events,
+            complete: r.is_complete(),
         })
     }
 }

@@ -178,6 +178,70 @@ pub struct StabilityParams {
     pub selection: Selection,
 }
 
+impl StabilityParams {
+    /// Checks every value before any fit, so that a bad configuration file is refused where it
+    /// is read, naming the key, instead of deep inside the grid search: grids non-empty and
+    /// finite and positive (`c`, bandwidths), at least two folds and one reliability bin, the
+    /// pose bandwidths, the Newton settings and the baselines' grids.
+    pub fn validate(&self) -> Result<(), GraspError> {
+        let bad = |name: String, value: String, reason: &str| {
+            Err(GraspError::Config {
+                name,
+                value,
+                reason: reason.into(),
+            })
+        };
+        for (name, values) in [
+            ("sigma_t", &self.sigma_t),
+            ("sigma_a", &self.sigma_a),
+            ("c", &self.c),
+        ] {
+            if values.is_empty() {
+                return Err(empty_grid(name));
+            }
+            if let Some((i, v)) = values
+                .iter()
+                .enumerate()
+                .find(|(_, v)| !(v.is_finite() && **v > 0.0))
+            {
+                return bad(
+                    format!("{name}[{i}]"),
+                    v.to_string(),
+                    "must be finite and positive",
+                );
+            }
+        }
+        if !(self.object_sigma.is_finite() && self.object_sigma > 0.0) {
+            let v = self.object_sigma.to_string();
+            return bad("object_sigma".into(), v, "must be finite and positive");
+        }
+        if self.folds < 2 {
+            let v = self.folds.to_string();
+            return bad("folds".into(), v, "cross-validation needs at least 2 folds");
+        }
+        if self.reliability_bins == 0 {
+            return bad("reliability_bins".into(), "0".into(), "must be at least 1");
+        }
+        self.pose.kernels()?;
+        // The grid replaces the Newton settings' own `c`: check the rest.
+        Klr::new(KlrParams {
+            c: 1.0,
+            ..self.newton
+        })?;
+        if let Some((i, v)) = (self.baselines.logistic_l2.iter().enumerate())
+            .find(|(_, v)| !(v.is_finite() && **v >= 0.0))
+        {
+            let name = format!("baselines.logistic_l2[{i}]");
+            return bad(name, v.to_string(), "must be finite and at least 0");
+        }
+        if let Some(i) = self.baselines.knn_k.iter().position(|&k| k == 0) {
+            let name = format!("baselines.knn_k[{i}]");
+            return bad(name, "0".into(), "must be at least 1");
+        }
+        Ok(())
+    }
+}
+
 impl Default for StabilityParams {
     fn default() -> Self {
         Self {

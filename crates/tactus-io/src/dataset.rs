@@ -419,7 +419,8 @@ where
     Ok(values.values().iter().map(|&v| v.into()).collect())
 }
 
-/// Row `i` of a fixed-size list column of `size` f64 values.
+/// Row `i` of a fixed-size list column of `size` f64 values, every one finite (a NaN joint
+/// angle would otherwise reach the features and the models unannounced).
 fn list_row(
     path: &Path,
     b: &RecordBatch,
@@ -427,7 +428,14 @@ fn list_row(
     size: usize,
     i: usize,
 ) -> Result<Vec<f64>, IoError> {
-    typed_row::<arrow_array::types::Float64Type>(path, b, name, size, i)
+    let values = typed_row::<arrow_array::types::Float64Type>(path, b, name, size, i)?;
+    match values.iter().position(|v| !v.is_finite()) {
+        None => Ok(values),
+        Some(k) => Err(content_err(
+            path,
+            format!("row {i}: {name}[{k}] is {}, not a finite number", values[k]),
+        )),
+    }
 }
 
 /// Row `i` of a fixed-size list column of `size` counts, as f64.

@@ -11,9 +11,16 @@
 //! runner, for instance) define their message types and schemas and use [`McapWriter`] and
 //! [`McapReader`] to move them to and from disk. Files are written uncompressed (the `mcap`
 //! crate's zstd and lz4 features compile C code), in chunks with a summary and indexes.
+//!
+//! # A recording that is killed
+//! Messages collect in memory in the current chunk, and each chunk is written to the file
+//! (unbuffered) as soon as it holds [`CHUNK_BYTES`]. A process killed mid-run (SIGKILL, a
+//! crash) therefore leaves a file without a summary whose finished chunks are all on disk: it
+//! loses at most the last, unfinished chunk ([`CHUNK_BYTES`] of messages) and nothing before.
+//! [`McapReader`] reads such a file up to its last complete record and says so
+//! ([`McapReader::is_complete`]). A power cut can lose more: chunks are not fsynced.
 use std::collections::BTreeMap;
 use std::fs::File;
-use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 
 use serde::Serialize;
@@ -26,6 +33,9 @@ const FORMAT_NAME: &str = "MCAP";
 pub const METADATA_NAME: &str = "tactus";
 const SCHEMA_ENCODING: &str = "jsonschema";
 const MESSAGE_ENCODING: &str = "json";
+/// Size at which a chunk is written to disk: what a killed recording loses at most. 32 KiB is
+/// about 20 cycles of the tactile controller's records, or 1.5 s at its 20 Hz.
+pub const CHUNK_BYTES: u64 = 32 * 1024;
 
 /// A channel added to a [`McapWriter`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -37,7 +47,7 @@ pub struct ChannelId(u16);
 /// message once the buffer has grown to the largest message.
 pub struct McapWriter {
     path: PathBuf,
-    inner: Option<::mcap::Writer<BufWriter<File>>>,
+    inner: Option<::mcap::Writer<File>>,
     buf: Vec<u8>,
     sequence: Vec<u32>,
 }
@@ -70,11 +80,12 @@ impl McapWriter {
         let file = File::create(path).map_err(|e| IoError::io(path, e))?;
         let options = ::mcap::WriteOptions::new()
             .compression(None)
+            .chunk_size(Some(CHUNK_BYTES))
             .profile("")
             .library(concat!("tactus/", env!("CARGO_PKG_VERSION")));
-        let mut inner = options
-            .create(BufWriter::new(file))
-            .map_err(|e| mcap_err(path, e))?;
+        // No buffer between the chunks and the file: a finished chunk is in the file at once,
+        // so a killed recording keeps it (see the module doc).
+        let mut inner = options.create(file).map_err(|e| mcap_err(path, e))?;
         let mut metadata = BTreeMap::new();
         metadata.insert("format".to_string(), format.to_string());
         metadata.insert("schema_version".to_string(), schema_version.to_string());
@@ -96,7 +107,7 @@ impl McapWriter {
         })
     }
 
-    fn writer(&mut self) -> Result<&mut ::mcap::Writer<BufWriter<File>>, IoError> {
+    fn writer(&mut self) -> Result<&mut ::mcap::Writer<File>, IoError> {
         let path = &self.path;
         self.inner.as_mut().ok_or_else(|| IoError::Content {
             path: path.clone(),
@@ -216,6 +227,8 @@ pub struct McapReader {
     data: Vec<u8>,
     format: String,
     schema_version: u32,
+    /// Whether the file has its summary and footer (its writer finished).
+    complete: bool,
 }
 
 impl McapReader {
@@ -246,12 +259,20 @@ impl McapReader {
                 supported: format!("{format} 1 to {supported_version}"),
             });
         }
+        let complete = matches!(::mcap::Summary::read(&data), Ok(Some(_)));
         Ok(Self {
             path: path.into(),
             data,
             format: found_format,
             schema_version,
+            complete,
         })
+    }
+
+    /// Whether the recording was finished. An unfinished one (its writer was killed) is read up
+    /// to its last complete record: every chunk written before the kill.
+    pub fn is_complete(&self) -> bool {
+        self.complete
     }
 
     /// The recording's kind.
@@ -264,15 +285,36 @@ impl McapReader {
         self.schema_version
     }
 
-    fn stream(&self) -> Result<::mcap::MessageStream<'_>, IoError> {
-        ::mcap::MessageStream::new(&self.data).map_err(|e| mcap_err(&self.path, e))
+    /// The messages in file order. A finished file is read and checked to its end; an
+    /// unfinished one ends at its last complete record, where the writer was killed (a record
+    /// cut off there is what was lost, not an error), and has no data end record to stop at.
+    fn stream(
+        &self,
+    ) -> Result<impl Iterator<Item = Result<::mcap::Message<'static>, IoError>> + '_, IoError> {
+        let stream = if self.complete {
+            ::mcap::MessageStream::new(&self.data)
+        } else {
+            let options = ::mcap::read::Options::IgnoreEndMagic.into();
+            ::mcap::MessageStream::new_with_options(&self.data, options)
+        }
+        .map_err(|e| mcap_err(&self.path, e))?;
+        let complete = self.complete;
+        Ok(stream
+            .take_while(move |m| {
+                complete
+                    || !matches!(
+                        m,
+                        Err(::mcap::McapError::UnexpectedEof | ::mcap::McapError::UnexpectedEoc)
+                    )
+            })
+            .map(|m| m.map_err(|e| mcap_err(&self.path, e))))
     }
 
     /// Every channel that carries at least one message, in order of first appearance.
     pub fn topics(&self) -> Result<Vec<TopicInfo>, IoError> {
         let mut out: Vec<TopicInfo> = Vec::new();
         for msg in self.stream()? {
-            let msg = msg.map_err(|e| mcap_err(&self.path, e))?;
+            let msg = msg?;
             let ch = &msg.channel;
             match out.iter_mut().find(|t| t.topic == ch.topic) {
                 Some(t) => t.messages += 1,
@@ -291,7 +333,7 @@ impl McapReader {
     /// The JSON Schema text of `topic`'s channel, if the topic exists and has one.
     pub fn schema(&self, topic: &str) -> Result<Option<String>, IoError> {
         for msg in self.stream()? {
-            let msg = msg.map_err(|e| mcap_err(&self.path, e))?;
+            let msg = msg?;
             if msg.channel.topic == topic {
                 return Ok(msg
                     .channel
@@ -308,7 +350,7 @@ impl McapReader {
     pub fn read<T: DeserializeOwned>(&self, topic: &str) -> Result<Vec<(f64, T)>, IoError> {
         let mut out = Vec::new();
         for msg in self.stream()? {
-            let msg = msg.map_err(|e| mcap_err(&self.path, e))?;
+            let msg = msg?;
             if msg.channel.topic != topic {
                 continue;
             }
@@ -460,6 +502,46 @@ mod tests {
         let r = McapReader::open(&path, "test-run", 1).unwrap();
         let err = r.read::<Sample>("/a").err().unwrap();
         assert!(err.to_string().contains("/a"), "{err}");
+        std::fs::remove_file(&path).ok();
+    }
+
+    /// A writer that never finishes (its process killed: no drop, no summary) leaves every
+    /// chunk it wrote before in the file, and the reader reads them, losing at most the last
+    /// chunk. With a buffered writer or one chunk a file this would read nothing.
+    #[test]
+    fn a_killed_recording_keeps_every_finished_chunk() {
+        let path = tmp("killed");
+        let mut w = McapWriter::create(&path, "test-run", 1).unwrap();
+        let a = w.add_json_channel("/a", "Sample", SCHEMA).unwrap();
+        let sample = |i: usize| Sample {
+            time: i as f64,
+            values: vec![i as f64; 8],
+            label: format!("sample {i}"),
+        };
+        let n = 2000;
+        for i in 0..n {
+            w.write(a, i as f64, &sample(i)).unwrap();
+        }
+        let per_message = serde_json::to_vec(&sample(n)).unwrap().len() as u64 + 30;
+        std::mem::forget(w);
+        let r = McapReader::open(&path, "test-run", 1).unwrap();
+        assert!(!r.is_complete());
+        let back: Vec<(f64, Sample)> = r.read("/a").unwrap();
+        let lost = (n - back.len()) as u64;
+        assert!(
+            lost * per_message <= CHUNK_BYTES + per_message,
+            "lost {lost} of {n} messages"
+        );
+        for (i, (t, s)) in back.iter().enumerate() {
+            assert!((t - i as f64).abs() < 1e-9);
+            assert_eq!(s, &sample(i));
+        }
+        // Cut in the middle of a chunk too: the chunks before it still read.
+        let data = std::fs::read(&path).unwrap();
+        std::fs::write(&path, &data[..data.len() - 100]).unwrap();
+        let cut = McapReader::open(&path, "test-run", 1).unwrap();
+        let fewer = cut.read::<Sample>("/a").unwrap().len();
+        assert!(fewer > 0 && fewer <= back.len(), "{fewer}");
         std::fs::remove_file(&path).ok();
     }
 

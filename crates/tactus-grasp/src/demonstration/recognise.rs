@@ -120,6 +120,32 @@ impl GraspModels {
         })
     }
 
+    /// Checks models read from a file (serde checks each HMM alone): valid parameters, one
+    /// model a class and at least two classes, every model over the three 27-symbol streams
+    /// the recogniser feeds it, one iteration count a model. A tampered file would otherwise
+    /// recognise with a class missing or index past the end of a model's emission rows.
+    pub fn validate(&self) -> Result<(), GraspError> {
+        self.params.validate()?;
+        let (c, m, i) = (self.classes.len(), self.models.len(), self.iterations.len());
+        if c != m || c < 2 || i != m {
+            return Err(GraspError::Dataset(format!(
+                "{c} classes, {m} models and {i} iteration counts: models needs one model a \
+                 class (at least two) and iterations one count a model"
+            )));
+        }
+        let streams = vec![SYMBOLS; STREAMS];
+        for (name, model) in self.classes.iter().zip(&self.models) {
+            if model.alphabet().symbols() != streams.as_slice() {
+                return Err(GraspError::Dataset(format!(
+                    "models: the model of {name} reads streams of {:?} symbols, the recogniser \
+                     gives {streams:?}",
+                    model.alphabet().symbols()
+                )));
+            }
+        }
+        Ok(())
+    }
+
     /// A fresh online recogniser over these models.
     pub fn online(&self) -> Online<'_> {
         Online::new(self)

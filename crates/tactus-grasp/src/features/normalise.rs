@@ -14,10 +14,66 @@ use crate::error::GraspError;
 /// no downstream model mistakes it for an intercept column), and listed in
 /// [`Standardiser::constant_columns`] so a report can say so.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "StandardiserRepr")]
 pub struct Standardiser {
     mean: Vec<f64>,
     scale: Vec<f64>,
     constant: Vec<usize>,
+}
+
+#[derive(Deserialize)]
+struct StandardiserRepr {
+    mean: Vec<f64>,
+    scale: Vec<f64>,
+    constant: Vec<usize>,
+}
+
+/// A normaliser read from a model file: a zero, negative or non-finite scale would turn every
+/// prediction into NaN or infinity far from the file, so it is refused where it is read.
+impl TryFrom<StandardiserRepr> for Standardiser {
+    type Error = GraspError;
+    fn try_from(r: StandardiserRepr) -> Result<Self, GraspError> {
+        let p = r.mean.len();
+        let bad = |what: &str, value: String, reason: &str| GraspError::Config {
+            name: format!("normaliser {what}"),
+            value,
+            reason: reason.into(),
+        };
+        if r.scale.len() != p {
+            return Err(bad(
+                "scale",
+                format!("{} values", r.scale.len()),
+                "needs one value a mean",
+            ));
+        }
+        if let Some((j, m)) = r.mean.iter().enumerate().find(|(_, m)| !m.is_finite()) {
+            return Err(bad(&format!("mean[{j}]"), m.to_string(), "must be finite"));
+        }
+        if let Some((j, s)) = r
+            .scale
+            .iter()
+            .enumerate()
+            .find(|(_, s)| !(s.is_finite() && **s > 0.0))
+        {
+            return Err(bad(
+                &format!("scale[{j}]"),
+                s.to_string(),
+                "must be finite and positive",
+            ));
+        }
+        if let Some(j) = r.constant.iter().find(|&&j| j >= p) {
+            return Err(bad(
+                "constant",
+                j.to_string(),
+                "is not a column of the normaliser",
+            ));
+        }
+        Ok(Self {
+            mean: r.mean,
+            scale: r.scale,
+            constant: r.constant,
+        })
+    }
 }
 
 impl Standardiser {
