@@ -64,7 +64,17 @@ pub fn load_json<T: DeserializeOwned>(
     schema_version: u32,
 ) -> Result<T, IoError> {
     let text = fs::read_to_string(path).map_err(|e| IoError::io(path, e))?;
-    let env: EnvelopeIn = serde_json::from_str(&text).map_err(|e| IoError::Format {
+    parse_json(path, &text, kind, schema_version)
+}
+
+/// [`load_json`] on the file's `text`; `path` names it in errors.
+pub fn parse_json<T: DeserializeOwned>(
+    path: &Path,
+    text: &str,
+    kind: &str,
+    schema_version: u32,
+) -> Result<T, IoError> {
+    let env: EnvelopeIn = serde_json::from_str(text).map_err(|e| IoError::Format {
         path: path.into(),
         format: FORMAT_NAME,
         reason: e.to_string(),
