@@ -222,6 +222,14 @@ impl StabilityParams {
         if self.reliability_bins == 0 {
             return bad("reliability_bins".into(), "0".into(), "must be at least 1");
         }
+        for (name, v) in [
+            ("pose.position_m", self.pose.position_m),
+            ("pose.rotation_rad", self.pose.rotation_rad),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return bad(name.into(), v.to_string(), "must be finite and positive");
+            }
+        }
         self.pose.kernels()?;
         // The grid replaces the Newton settings' own `c`: check the rest.
         Klr::new(KlrParams {
