@@ -34,7 +34,8 @@ pub const METADATA_NAME: &str = "tactus";
 const SCHEMA_ENCODING: &str = "jsonschema";
 const MESSAGE_ENCODING: &str = "json";
 /// Size at which a chunk is written to disk: what a killed recording loses at most. 32 KiB is
-/// about 20 cycles of the tactile controller's records, or 1.5 s at its 20 Hz.
+/// about ten cycles of the tactile controller's records (some 3 kB each with their events),
+/// half a second at 20 Hz; smaller chunks would add index records for little gain.
 pub const CHUNK_BYTES: u64 = 32 * 1024;
 
 /// A channel added to a [`McapWriter`].
