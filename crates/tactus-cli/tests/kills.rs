@@ -110,6 +110,16 @@ fn check_interrupted(out: &Path, dir: &Path) {
         .unwrap());
     let rows = std::fs::read_to_string(csv).unwrap().lines().count() - 1;
     assert!(rows >= 8, "{rows} trials exported");
+    // A command that needs the finished dataset says why it cannot have it.
+    let o = tactus()
+        .args(["stability", "cv", "--data", file])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success() && err.contains("unfinished collection"),
+        "{err}"
+    );
 }
 
 /// Killed after its first part file and again after its second, the collection resumes to the

@@ -548,9 +548,25 @@ fn records_of(
     Ok(out)
 }
 
-/// Reads a dataset, checking its schema version and every value.
+/// Reads a dataset, checking its schema version and every value. A dataset that does not
+/// exist yet because its collection was interrupted (only its part files do) is an error that
+/// says so, not a bare "No such file or directory" ([`read_collected`] reads such a one).
 pub fn read(path: &Path) -> Result<Dataset, IoError> {
-    let file = File::open(path).map_err(|e| IoError::io(path, e))?;
+    let file = File::open(path).map_err(|e| {
+        let parts = part_files(&part_dir(path)).map_or(0, |p| p.len());
+        if e.kind() == std::io::ErrorKind::NotFound && parts > 0 {
+            content_err(
+                path,
+                format!(
+                    "is an unfinished collection: {parts} part files in {} and no dataset yet; \
+                     rerun the collection to finish it (tactus data summary reads it as it is)",
+                    part_dir(path).display()
+                ),
+            )
+        } else {
+            IoError::io(path, e)
+        }
+    })?;
     let builder = ParquetRecordBatchReaderBuilder::try_new(file)
         .map_err(|e| format_err(path, e.to_string()))?;
     let json = builder.schema().metadata().get(META_KEY).ok_or_else(|| {

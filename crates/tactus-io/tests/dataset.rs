@@ -86,6 +86,14 @@ fn an_interrupted_collection_keeps_its_trials_and_resumes() {
     assert_eq!((c.parts, c.data.records.len()), (2, 3));
     assert_eq!(c.data.records[2].object, "cup");
     assert!(!path.exists(), "reading writes nothing");
+    // A reader that needs the finished dataset says that it is unfinished.
+    let e = dataset::read(&path).unwrap_err();
+    assert!(matches!(e, IoError::Content { .. }), "{e}");
+    assert!(
+        e.to_string()
+            .contains("unfinished collection: 2 part files"),
+        "{e}"
+    );
     let none = dataset::read_collected(&d.join("none.parquet")).unwrap_err();
     assert!(none.to_string().contains("none.parquet"), "{none}");
     let w = IncrementalWriter::open(&path, meta("explore")).unwrap();
