@@ -9,7 +9,7 @@
 //! - A stability grid search keeps no checkpoint: killed, it leaves no output (nor a partial
 //!   one), and rerun it restarts and writes what an uninterrupted run writes.
 //!
-//! The kills at many random points are `#[ignore]`d (about a minute):
+//! The kills at many random points and the grid search are `#[ignore]`d (under a minute):
 //! `cargo test -p tactus-cli --test kills -- --ignored`.
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
@@ -161,7 +161,7 @@ fn delays(seed: u64) -> impl Iterator<Item = Duration> {
 /// Killed at many random moments (while starting, collecting, writing a part, merging), the
 /// collection still ends as the reference dataset.
 #[test]
-#[ignore = "about a minute: cargo test -p tactus-cli --test kills -- --ignored"]
+#[ignore = "under a minute: cargo test -p tactus-cli --test kills -- --ignored"]
 fn a_collection_killed_at_random_points_resumes_to_the_same_bytes() {
     let dir = tempfile::tempdir().unwrap();
     let expected = reference(dir.path(), 48);
