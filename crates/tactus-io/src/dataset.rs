@@ -419,7 +419,8 @@ where
     Ok(values.values().iter().map(|&v| v.into()).collect())
 }
 
-/// Row `i` of a fixed-size list column of `size` f64 values.
+/// Row `i` of a fixed-size list column of `size` f64 values, every one finite (a NaN joint
+/// angle would otherwise reach the features and the models unannounced).
 fn list_row(
     path: &Path,
     b: &RecordBatch,
@@ -427,7 +428,14 @@ fn list_row(
     size: usize,
     i: usize,
 ) -> Result<Vec<f64>, IoError> {
-    typed_row::<arrow_array::types::Float64Type>(path, b, name, size, i)
+    let values = typed_row::<arrow_array::types::Float64Type>(path, b, name, size, i)?;
+    match values.iter().position(|v| !v.is_finite()) {
+        None => Ok(values),
+        Some(k) => Err(content_err(
+            path,
+            format!("row {i}: {name}[{k}] is {}, not a finite number", values[k]),
+        )),
+    }
 }
 
 /// Row `i` of a fixed-size list column of `size` counts, as f64.
@@ -540,9 +548,25 @@ fn records_of(
     Ok(out)
 }
 
-/// Reads a dataset, checking its schema version and every value.
+/// Reads a dataset, checking its schema version and every value. A dataset that does not
+/// exist yet because its collection was interrupted (only its part files do) is an error that
+/// says so, not a bare "No such file or directory" ([`read_collected`] reads such a one).
 pub fn read(path: &Path) -> Result<Dataset, IoError> {
-    let file = File::open(path).map_err(|e| IoError::io(path, e))?;
+    let file = File::open(path).map_err(|e| {
+        let parts = part_files(&part_dir(path)).map_or(0, |p| p.len());
+        if e.kind() == std::io::ErrorKind::NotFound && parts > 0 {
+            content_err(
+                path,
+                format!(
+                    "is an unfinished collection: {parts} part files in {} and no dataset yet; \
+                     rerun the collection to finish it (tactus data summary reads it as it is)",
+                    part_dir(path).display()
+                ),
+            )
+        } else {
+            IoError::io(path, e)
+        }
+    })?;
     let builder = ParquetRecordBatchReaderBuilder::try_new(file)
         .map_err(|e| format_err(path, e.to_string()))?;
     let json = builder.schema().metadata().get(META_KEY).ok_or_else(|| {
