@@ -219,3 +219,76 @@ pub fn section(s: &mut Section, f: &FaultResults, out: &Path) -> Result<(), Repo
     )?);
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::collections::BTreeMap;
+
+    fn results() -> FaultResults {
+        let row = |fault: &str, phase: &str, reached: usize, detected: f64| FaultRow {
+            fault: fault.into(),
+            phase: phase.into(),
+            trials: 10,
+            twin_held: 6,
+            reached,
+            detected,
+            right_class: detected,
+            median_delay_cycles: (detected > 0.0).then_some(3.0),
+            dropped: 0.5,
+            crushed: 0.0,
+            safe_state: 0.5,
+            unexplained_drops: 0,
+            responses: BTreeMap::from([("open".to_string(), reached)]),
+        };
+        FaultResults {
+            seed: 4,
+            trials: 10,
+            sensor_rate_hz: 20.0,
+            config: FaultsConfig::default(),
+            rows: vec![
+                row("nan", "close", 6, 1.0),
+                row("accel_noise", "replace", 2, 0.0),
+            ],
+            false_alarms: vec![FalseAlarms {
+                object: "pringles_can".into(),
+                trials: 10,
+                false_alarms: 1,
+                classes: BTreeMap::from([("dead".to_string(), 1)]),
+            }],
+            results: vec![],
+        }
+    }
+
+    /// The files and the headlines carry the figures: the detected share weighted by the
+    /// trials each row reached (6 of 8 here), the false alarms summed.
+    #[test]
+    fn the_section_writes_the_rows_and_weights_the_headline_by_reached_trials() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut report = crate::Report::new("test");
+        let s = report.section("faults");
+        section(s, &results(), dir.path()).unwrap();
+        let json: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(dir.path().join("faults.json")).unwrap())
+                .unwrap();
+        assert_eq!(json["rows"][0]["fault"], "nan");
+        assert_eq!(json["rows"][1]["reached"], 2);
+        assert_eq!(json["false_alarms"][0]["false_alarms"], 1);
+        let csv = std::fs::read_to_string(dir.path().join("faults.csv")).unwrap();
+        assert_eq!(csv.lines().count(), 3, "{csv}");
+        assert!(
+            csv.lines()
+                .nth(1)
+                .unwrap()
+                .starts_with("nan,close,10,6,6,1,"),
+            "{csv}"
+        );
+        let text = serde_json::to_string(&report).unwrap();
+        assert!(text.contains("faults: detected (8 faulty trials"), "{text}");
+        assert!(text.contains("0.75"), "weighted detected share: {text}");
+        assert!(
+            text.contains("false alarms in 10 fault-free trials"),
+            "{text}"
+        );
+    }
+}

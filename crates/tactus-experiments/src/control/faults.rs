@@ -162,7 +162,7 @@ impl FaultTrial {
     /// Sensor cycles from the fault's start to its report.
     pub fn delay_cycles(&self, rate_hz: f64) -> Option<f64> {
         let (f, s) = (self.metrics.fault?, self.metrics.fault_started?);
-        self.detected().then(|| (f.time - s) * rate_hz)
+        self.detected().then_some((f.time - s) * rate_hz)
     }
 
     /// The object left the hand before the hand let go.

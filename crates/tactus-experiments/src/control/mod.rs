@@ -247,10 +247,11 @@ pub struct ControlResults {
 }
 
 /// Trials per fault and phase in the demo's fault table.
+/// (Only trials whose fault-free twin keeps the can count: about half of them.)
 pub fn fault_trials_for(budget: Budget) -> usize {
     match budget {
-        Budget::Reduced => 2,
-        Budget::Full => 5,
+        Budget::Reduced => 6,
+        Budget::Full => 10,
     }
 }
 

@@ -9,7 +9,7 @@
 //! | class | rule | cycles to detect |
 //! |---|---|---|
 //! | stuck at maximum | one cell at full scale for `stuck_samples` in a row while its finger's motor carries less than `stuck_effort_nm`: full scale on one cell needs a finger torque of full-scale force times the shortest lever (so a cell that sticks while the finger squeezes is found only once the finger's load falls) | `stuck_samples` |
-//! | dead sensor | every cell of a pad reads exactly zero: a live TakkTile's noise (1 count sd) leaves a 14-cell pad all zero in one sample in 200 | `dead_samples` |
+//! | dead sensor | every cell of a pad reads exactly zero: a live TakkTile's noise (1 count sd) leaves a 14-cell pad all zero in one sample in 200; sooner if the pad pressed an object (`dead_drop_counts`) just before its zeros began | `dead_samples` (`dead_loaded_samples` under load) |
 //! | motor power | a finger held in position `power_gap_rad` from its target, or driven in velocity and not moving, while its motor reports under `power_effort_nm` of load | `power_samples` |
 //! | dropped samples | over the last `drop_window` samples, more than `drop_fraction` of the expected ones did not arrive | `drop_window` at most |
 //! | stale frames | the tactile frame repeats exactly, some cell not zero, while the time stamp advances | `stale_samples` |
@@ -136,6 +136,10 @@ pub struct MonitorConfig {
     /// takes 0.097 N m; half of it.
     pub stuck_effort_nm: f64,
     pub dead_samples: u32,
+    /// A pad whose largest cell read at least this (the driver's 20-count contact threshold)
+    /// just before every cell read zero for `dead_loaded_samples` is dead.
+    pub dead_drop_counts: f64,
+    pub dead_loaded_samples: u32,
     pub power_samples: u32,
     pub power_gap_rad: f64,
     /// The MX-28 reports its load in 0.1 % steps of its 2.5 N m stall torque (ROBOTIS
@@ -169,6 +173,8 @@ impl Default for MonitorConfig {
             stuck_samples: 2,
             stuck_effort_nm: 0.05,
             dead_samples: 6,
+            dead_drop_counts: 20.0,
+            dead_loaded_samples: 3,
             power_samples: 3,
             power_gap_rad: 0.05,
             power_effort_nm: 0.005,
@@ -203,6 +209,7 @@ impl MonitorConfig {
         let counts = [
             ("stuck_samples", self.stuck_samples),
             ("dead_samples", self.dead_samples),
+            ("dead_loaded_samples", self.dead_loaded_samples),
             ("power_samples", self.power_samples),
             ("drop_window", self.drop_window),
             ("stale_samples", self.stale_samples),
@@ -232,6 +239,7 @@ impl MonitorConfig {
             ("spike_window_s", self.spike_window_s),
             ("max_age_s", self.max_age_s),
             ("drift_floor_counts", self.drift_floor_counts),
+            ("dead_drop_counts", self.dead_drop_counts),
             ("accel_noise_m_s2", self.accel_noise_m_s2),
         ];
         for (name, v) in reals {
@@ -271,6 +279,8 @@ struct PadCounters {
     stuck_cell: Option<usize>,
     stuck: u32,
     dead: u32,
+    /// The pad pressed an object at the sample before its zeros began.
+    loaded_before_zero: bool,
     drift: u32,
 }
 
@@ -487,7 +497,17 @@ impl Monitor {
             } else {
                 0
             };
-            if pc.dead >= cfg.dead_samples {
+            // A pad that pressed an object just before it read exactly nothing lost its
+            // sensors: a contact that ends fades over samples, and the noise stays. (Not at
+            // the first zero sample: the simulated pads flicker between one loaded cell and
+            // none.)
+            if pc.dead == 1 {
+                pc.loaded_before_zero = self.have_prev
+                    && prev.iter().fold(0.0_f64, |m, &c| m.max(c)) >= cfg.dead_drop_counts;
+            }
+            if pc.dead >= cfg.dead_samples
+                || (pc.dead >= cfg.dead_loaded_samples && pc.loaded_before_zero)
+            {
                 note(
                     FaultClass::Dead,
                     FaultSite::Pad { pad: k, cell: None },
@@ -535,7 +555,8 @@ impl Monitor {
                             .zip(prev.get(i))
                             .is_some_and(|(&a, &b)| a - b > 0.25 * cfg.spike_counts)
                     };
-                    let isolated = !(j > 0 && rose(j - 1)) && !rose(j + 1);
+                    let neighbour_rose = (j > 0 && rose(j - 1)) || rose(j + 1);
+                    let isolated = !neighbour_rose;
                     self.held[k][j] = Some(if isolated { raw } else { f64::NAN });
                     if cfg.mask_spikes {
                         *c = last_clean[j];
@@ -779,6 +800,9 @@ mod tests {
         monitor_with(true)
     }
 
+    /// How a test corrupts the `k`-th reading since its fault began.
+    type Corrupt = Box<dyn FnMut(u64, &mut HandReading)>;
+
     /// Runs `samples` of the stream through a monitor, corrupting each reading from sample
     /// `from` on; returns the first detection and the sample it came in.
     fn run(
@@ -823,7 +847,7 @@ mod tests {
         let mut frozen: Option<HandReading> = None;
         let mut accel: Option<[f64; 3]> = None;
         let mut state = 0u64;
-        let cases: Vec<(FaultClass, u32, f64, Box<dyn FnMut(u64, &mut HandReading)>)> = vec![
+        let cases: Vec<(FaultClass, u32, f64, Corrupt)> = vec![
             (
                 FaultClass::StuckMax,
                 cfg.stuck_samples,
@@ -834,8 +858,9 @@ mod tests {
                 }),
             ),
             (
+                // The pad pressed the object: found sooner.
                 FaultClass::Dead,
-                cfg.dead_samples,
+                cfg.dead_loaded_samples,
                 0.0,
                 Box::new(|_, r| r.tactile.arrays[1].cells_mut().fill(0.0)),
             ),
