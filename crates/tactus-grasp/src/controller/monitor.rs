@@ -8,7 +8,7 @@
 //!
 //! | class | rule | cycles to detect |
 //! |---|---|---|
-//! | stuck at maximum | one cell at full scale for `stuck_samples` in a row while its finger's motor carries less than `stuck_effort_nm`: full scale on one cell needs a finger torque of full-scale force times the shortest lever (so a cell that sticks while the finger squeezes is found only once the finger's load falls) | `stuck_samples` |
+//! | stuck at maximum | one cell at full scale for `stuck_samples` in a row while its finger's motor, closing or holding, carries less than `stuck_effort_nm`: full scale on one cell needs a finger torque of full-scale force times the shortest lever (so a cell that sticks while the finger squeezes is found only once the finger's load falls) | `stuck_samples` |
 //! | dead sensor | every cell of a pad reads exactly zero: a live TakkTile's noise (1 count sd) leaves a 14-cell pad all zero in one sample in 200; sooner if the pad pressed an object (`dead_drop_counts`) just before its zeros began | `dead_samples` (`dead_loaded_samples` under load) |
 //! | motor power | a finger held in position `power_gap_rad` from its target, or driven in velocity and not moving, while its motor reports under `power_effort_nm` of load | `power_samples` |
 //! | dropped samples | over the last `drop_window` samples, more than `drop_fraction` of the expected ones did not arrive | `drop_window` at most |
@@ -472,7 +472,14 @@ impl Monitor {
                     &mut self.reported,
                 );
             }
-            let weak = effort.is_some_and(|e| e < cfg.stuck_effort_nm);
+            // The motor's load tells only while it pushes the pad against the object: a
+            // finger driven open carries little load whatever presses its pad.
+            let opening = self.pad_motor[k].is_some_and(|m| {
+                fingers
+                    .iter()
+                    .any(|f| f.actuator == m && f.drive == Drive::Opening)
+            });
+            let weak = !opening && effort.is_some_and(|e| e < cfg.stuck_effort_nm);
             // (A lone saturated cell is no sign: with 8 mm between sensors and a 3 mm reach, a
             // grasp saturates single cells all the time.)
             let suspect = at_top.filter(|_| weak);
