@@ -472,8 +472,30 @@ impl ControllerConfig {
 
         let s = &self.sensing;
         positive("sensing.sample_rate_hz", s.sample_rate_hz)?;
-        for band in [s.lowpass(), s.highpass(), s.bandpass(), s.accel_highpass()] {
-            check_band(band, s.sample_rate_hz)?;
+        for (key, band, value) in [
+            (
+                "sensing.pressure_lowpass_hz",
+                s.lowpass(),
+                s.pressure_lowpass_hz.to_string(),
+            ),
+            (
+                "sensing.pressure_highpass_hz",
+                s.highpass(),
+                s.pressure_highpass_hz.to_string(),
+            ),
+            (
+                "sensing.pressure_bandpass_hz",
+                s.bandpass(),
+                format!("{:?}", s.pressure_bandpass_hz),
+            ),
+            (
+                "sensing.accel_highpass_hz",
+                s.accel_highpass(),
+                s.accel_highpass_hz.to_string(),
+            ),
+        ] {
+            // The filter's own error says why; the key says where.
+            check_band(band, s.sample_rate_hz).map_err(|e| bad(key, value, &e.to_string()))?;
         }
         positive("sensing.accel_scale", s.accel_scale)?;
         positive("sensing.contact_threshold", s.contact_threshold)?;
@@ -671,9 +693,9 @@ mod tests {
         // Paper 003, experiment B: 10-15 Hz high-pass "shows promise" at 20 Hz sampling.
         let mut c = ControllerConfig::default();
         c.sensing.accel_highpass_hz = 15.0;
-        let e = c.validate().unwrap_err();
-        assert!(matches!(e, GraspError::AboveNyquist { .. }), "{e}");
-        assert!(e.to_string().contains("Nyquist"));
+        let e = c.validate().unwrap_err().to_string();
+        assert!(e.contains("sensing.accel_highpass_hz"), "{e}");
+        assert!(e.contains("Nyquist"), "{e}");
         c.sensing.sample_rate_hz = 100.0;
         c.validate().unwrap();
     }
