@@ -50,9 +50,15 @@
   the two spread symmetrically (0: parallel and opposite the thumb, pi/2: facing each other).
 
   Tactile pads. Each sensor-bearing face carries a 4 mm rubber layer (class `reflex_pad`, a box
-  whose +x is the outward normal, +z along the finger from its base). Tactus reads each pad's
-  sensors with its elastic-foundation model (tactus-sim `tactile`): the pad's contact normal
-  force is shared among its sensor positions in proportion to each position's indentation.
+  whose +x is the outward normal, +z along the finger from its base). Its extent along the link
+  follows the pads of reflex_stack's model (reflex.urdf.xacro, the pads' simplified collision
+  boxes): the proximal pad is 52 mm long from 10 mm past the proximal joint, and the distal pad
+  covers the distal link. Here the proximal pad runs from 10 to 60 mm, centred on the sensors
+  (their 19 mm start and 8 mm pitch come from reflex_visualizer), and the distal pad from 4.5 to
+  43.5 mm of the distal link; the tip capsule beyond it carries no rubber. (With pads 42 and
+  36 mm long, a pringles can's grip went 46% through the bare link faces and knuckles.)
+  Tactus reads each pad's sensors with the readout its description file names (tactus-sim
+  `tactile`; reflex1.toml and reflex2.toml say which and why).
   The front pads (proximal and distal) have rounded long edges, as the TakkTile's cast rubber
   has: a box 8 mm wide (the link is 14 mm) flanked by two 2 mm capsules along its long sides
   (class `reflex_pad_edge`, centred 5 mm off the pad's centre line and 2.5 mm below its face),
@@ -144,18 +150,19 @@
         <body name="finger1_proximal_link" pos="0.01 0 0.0186" quat="0.990216 0 0.139543 0" gravcomp="1">
           <joint name="finger1_proximal" class="reflex_proximal"/>
           <inertial pos="0.034 0 0.002" mass="0.035" diaginertia="2e-6 1.6e-5 1.6e-5"/>
-          <geom name="finger1_proximal_geom" type="box" size="0.036 0.007 0.008" pos="0.036 0 0.002"/>
-          <geom name="finger1_proximal_pad" class="reflex_pad" size="0.002 0.004 0.021" pos="0.035 0 0.012" xyaxes="0 0 1 0 -1 0"/>
-          <geom name="finger1_proximal_edge_a" class="reflex_pad_edge" fromto="0.016 0.005 0.0115 0.054 0.005 0.0115"/>
-          <geom name="finger1_proximal_edge_b" class="reflex_pad_edge" fromto="0.016 -0.005 0.0115 0.054 -0.005 0.0115"/>
+          <geom name="finger1_proximal_geom" type="box" size="0.031 0.007 0.008" pos="0.031 0 0.002"/>
+          <geom name="finger1_flexure_geom" type="box" size="0.005 0.007 0.00325" pos="0.067 0 0.00125"/>
+          <geom name="finger1_proximal_pad" class="reflex_pad" size="0.002 0.004 0.025" pos="0.035 0 0.012" xyaxes="0 0 1 0 -1 0"/>
+          <geom name="finger1_proximal_edge_a" class="reflex_pad_edge" fromto="0.012 0.005 0.0115 0.058 0.005 0.0115"/>
+          <geom name="finger1_proximal_edge_b" class="reflex_pad_edge" fromto="0.012 -0.005 0.0115 0.058 -0.005 0.0115"/>
           <body name="finger1_distal_link" pos="0.072 0 0" gravcomp="1">
             <joint name="finger1_distal" class="reflex_flexure"/>
             <inertial pos="0.022 0 0.002" mass="0.025" diaginertia="1e-6 5e-6 5e-6"/>
             <geom name="finger1_distal_geom" type="box" size="0.022 0.007 0.006" pos="0.022 0 0.002"/>
             <geom name="finger1_tip" type="capsule" size="0.006" fromto="0.044 -0.004 0.002 0.044 0.004 0.002"/>
-            <geom name="finger1_distal_pad" class="reflex_pad" size="0.002 0.004 0.018" pos="0.024 0 0.010" xyaxes="0 0 1 0 -1 0"/>
-            <geom name="finger1_distal_edge_a" class="reflex_pad_edge" fromto="0.008 0.005 0.0095 0.040 0.005 0.0095"/>
-            <geom name="finger1_distal_edge_b" class="reflex_pad_edge" fromto="0.008 -0.005 0.0095 0.040 -0.005 0.0095"/>
+            <geom name="finger1_distal_pad" class="reflex_pad" size="0.002 0.004 0.0195" pos="0.024 0 0.010" xyaxes="0 0 1 0 -1 0"/>
+            <geom name="finger1_distal_edge_a" class="reflex_pad_edge" fromto="0.0065 0.005 0.0095 0.0415 0.005 0.0095"/>
+            <geom name="finger1_distal_edge_b" class="reflex_pad_edge" fromto="0.0065 -0.005 0.0095 0.0415 -0.005 0.0095"/>
             <geom name="finger1_side_a_pad" class="reflex_pad" size="0.002 0.005 0.009" pos="0.026 0.009 0.002" xyaxes="0 1 0 0 0 1"/>
             <geom name="finger1_side_b_pad" class="reflex_pad" size="0.002 0.005 0.009" pos="0.026 -0.009 0.002" xyaxes="0 -1 0 0 0 -1"/>
           </body>
@@ -170,18 +177,19 @@
         <body name="finger2_proximal_link" pos="0.01 0 0.0186" quat="0.990216 0 0.139543 0" gravcomp="1">
           <joint name="finger2_proximal" class="reflex_proximal"/>
           <inertial pos="0.034 0 0.002" mass="0.035" diaginertia="2e-6 1.6e-5 1.6e-5"/>
-          <geom name="finger2_proximal_geom" type="box" size="0.036 0.007 0.008" pos="0.036 0 0.002"/>
-          <geom name="finger2_proximal_pad" class="reflex_pad" size="0.002 0.004 0.021" pos="0.035 0 0.012" xyaxes="0 0 1 0 -1 0"/>
-          <geom name="finger2_proximal_edge_a" class="reflex_pad_edge" fromto="0.016 0.005 0.0115 0.054 0.005 0.0115"/>
-          <geom name="finger2_proximal_edge_b" class="reflex_pad_edge" fromto="0.016 -0.005 0.0115 0.054 -0.005 0.0115"/>
+          <geom name="finger2_proximal_geom" type="box" size="0.031 0.007 0.008" pos="0.031 0 0.002"/>
+          <geom name="finger2_flexure_geom" type="box" size="0.005 0.007 0.00325" pos="0.067 0 0.00125"/>
+          <geom name="finger2_proximal_pad" class="reflex_pad" size="0.002 0.004 0.025" pos="0.035 0 0.012" xyaxes="0 0 1 0 -1 0"/>
+          <geom name="finger2_proximal_edge_a" class="reflex_pad_edge" fromto="0.012 0.005 0.0115 0.058 0.005 0.0115"/>
+          <geom name="finger2_proximal_edge_b" class="reflex_pad_edge" fromto="0.012 -0.005 0.0115 0.058 -0.005 0.0115"/>
           <body name="finger2_distal_link" pos="0.072 0 0" gravcomp="1">
             <joint name="finger2_distal" class="reflex_flexure"/>
             <inertial pos="0.022 0 0.002" mass="0.025" diaginertia="1e-6 5e-6 5e-6"/>
             <geom name="finger2_distal_geom" type="box" size="0.022 0.007 0.006" pos="0.022 0 0.002"/>
             <geom name="finger2_tip" type="capsule" size="0.006" fromto="0.044 -0.004 0.002 0.044 0.004 0.002"/>
-            <geom name="finger2_distal_pad" class="reflex_pad" size="0.002 0.004 0.018" pos="0.024 0 0.010" xyaxes="0 0 1 0 -1 0"/>
-            <geom name="finger2_distal_edge_a" class="reflex_pad_edge" fromto="0.008 0.005 0.0095 0.040 0.005 0.0095"/>
-            <geom name="finger2_distal_edge_b" class="reflex_pad_edge" fromto="0.008 -0.005 0.0095 0.040 -0.005 0.0095"/>
+            <geom name="finger2_distal_pad" class="reflex_pad" size="0.002 0.004 0.0195" pos="0.024 0 0.010" xyaxes="0 0 1 0 -1 0"/>
+            <geom name="finger2_distal_edge_a" class="reflex_pad_edge" fromto="0.0065 0.005 0.0095 0.0415 0.005 0.0095"/>
+            <geom name="finger2_distal_edge_b" class="reflex_pad_edge" fromto="0.0065 -0.005 0.0095 0.0415 -0.005 0.0095"/>
             <geom name="finger2_side_a_pad" class="reflex_pad" size="0.002 0.005 0.009" pos="0.026 0.009 0.002" xyaxes="0 1 0 0 0 1"/>
             <geom name="finger2_side_b_pad" class="reflex_pad" size="0.002 0.005 0.009" pos="0.026 -0.009 0.002" xyaxes="0 -1 0 0 0 -1"/>
           </body>
@@ -195,18 +203,19 @@
         <body name="finger3_proximal_link" pos="0.01 0 0.0186" quat="0.990216 0 0.139543 0" gravcomp="1">
           <joint name="finger3_proximal" class="reflex_proximal"/>
           <inertial pos="0.034 0 0.002" mass="0.035" diaginertia="2e-6 1.6e-5 1.6e-5"/>
-          <geom name="finger3_proximal_geom" type="box" size="0.036 0.007 0.008" pos="0.036 0 0.002"/>
-          <geom name="finger3_proximal_pad" class="reflex_pad" size="0.002 0.004 0.021" pos="0.035 0 0.012" xyaxes="0 0 1 0 -1 0"/>
-          <geom name="finger3_proximal_edge_a" class="reflex_pad_edge" fromto="0.016 0.005 0.0115 0.054 0.005 0.0115"/>
-          <geom name="finger3_proximal_edge_b" class="reflex_pad_edge" fromto="0.016 -0.005 0.0115 0.054 -0.005 0.0115"/>
+          <geom name="finger3_proximal_geom" type="box" size="0.031 0.007 0.008" pos="0.031 0 0.002"/>
+          <geom name="finger3_flexure_geom" type="box" size="0.005 0.007 0.00325" pos="0.067 0 0.00125"/>
+          <geom name="finger3_proximal_pad" class="reflex_pad" size="0.002 0.004 0.025" pos="0.035 0 0.012" xyaxes="0 0 1 0 -1 0"/>
+          <geom name="finger3_proximal_edge_a" class="reflex_pad_edge" fromto="0.012 0.005 0.0115 0.058 0.005 0.0115"/>
+          <geom name="finger3_proximal_edge_b" class="reflex_pad_edge" fromto="0.012 -0.005 0.0115 0.058 -0.005 0.0115"/>
           <body name="finger3_distal_link" pos="0.072 0 0" gravcomp="1">
             <joint name="finger3_distal" class="reflex_flexure"/>
             <inertial pos="0.022 0 0.002" mass="0.025" diaginertia="1e-6 5e-6 5e-6"/>
             <geom name="finger3_distal_geom" type="box" size="0.022 0.007 0.006" pos="0.022 0 0.002"/>
             <geom name="finger3_tip" type="capsule" size="0.006" fromto="0.044 -0.004 0.002 0.044 0.004 0.002"/>
-            <geom name="finger3_distal_pad" class="reflex_pad" size="0.002 0.004 0.018" pos="0.024 0 0.010" xyaxes="0 0 1 0 -1 0"/>
-            <geom name="finger3_distal_edge_a" class="reflex_pad_edge" fromto="0.008 0.005 0.0095 0.040 0.005 0.0095"/>
-            <geom name="finger3_distal_edge_b" class="reflex_pad_edge" fromto="0.008 -0.005 0.0095 0.040 -0.005 0.0095"/>
+            <geom name="finger3_distal_pad" class="reflex_pad" size="0.002 0.004 0.0195" pos="0.024 0 0.010" xyaxes="0 0 1 0 -1 0"/>
+            <geom name="finger3_distal_edge_a" class="reflex_pad_edge" fromto="0.0065 0.005 0.0095 0.0415 0.005 0.0095"/>
+            <geom name="finger3_distal_edge_b" class="reflex_pad_edge" fromto="0.0065 -0.005 0.0095 0.0415 -0.005 0.0095"/>
             <geom name="finger3_side_a_pad" class="reflex_pad" size="0.002 0.005 0.009" pos="0.026 0.009 0.002" xyaxes="0 1 0 0 0 1"/>
             <geom name="finger3_side_b_pad" class="reflex_pad" size="0.002 0.005 0.009" pos="0.026 -0.009 0.002" xyaxes="0 -1 0 0 0 -1"/>
           </body>

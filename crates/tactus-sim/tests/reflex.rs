@@ -6,6 +6,7 @@ use mujoco_rs::prelude::MjtObjBase;
 use nalgebra::{UnitQuaternion, Vector3};
 use tactus_core::{CommandMode, Hand, HandCommand, HandReading, Pose};
 use tactus_sim::hands::{Damping, Servo};
+use tactus_sim::tactile::{Readout, footprint_share};
 use tactus_sim::{Catalog, HandModel, Scene, Sensors, SimHand};
 
 fn hand(name: &str, object: Option<&str>) -> SimHand {
@@ -74,6 +75,55 @@ fn contact_centre_along(sim: &SimHand, pad: &str, parts: &[&str], prefix: &str) 
         }
     }
     moment / total
+}
+
+/// A ReFlex TakkTile 2 standing over the water bottle, its fingers open, with a gentle servo
+/// (0.5 N m/rad, its damping in the loop) instead of the MX-28 at its factory gain, which
+/// saturates within a tenth of a second against the bottle; its pads read by `readout` (the
+/// hand file's when `None`).
+fn gentle_reflex2_over_bottle(readout: Option<Readout>) -> SimHand {
+    let mut model = HandModel::resolve("reflex2").unwrap();
+    for m in &mut model.motors {
+        m.servo = Servo {
+            kp: 0.5,
+            kd: 0.03,
+            damping: Damping::InLoop,
+        };
+    }
+    if let Some(readout) = readout {
+        model.pad_params.readout = readout;
+    }
+    let mut sim = hand_model(model, Some("water_bottle"));
+    let catalog = Catalog::default_catalog().unwrap();
+    let bottle = catalog.get("water_bottle").unwrap();
+    sim.set_object_pose(&bottle.resting_pose(UnitQuaternion::identity(), 0.0, 0.0, 0.0))
+        .unwrap();
+    sim.teleport_wrist(&palm_down(bottle.size().z + 0.012));
+    sim.step_for(0.3);
+    sim
+}
+
+/// Winds the three fingers in at 1.2 rad/s, the preshape held at 0, until the thumb's proximal
+/// link meets the bottle, which stops it; returns the thumb's proximal, distal and spool angles
+/// then.
+fn close_until_the_thumb_touches(sim: &mut SimHand) -> (f64, f64, f64) {
+    let mut c = HandCommand::for_spec(sim.spec());
+    for i in 0..3 {
+        c.set(i, CommandMode::Velocity, 1.2);
+    }
+    c.set(3, CommandMode::Position, 0.0);
+    sim.command(&c).unwrap();
+    for _ in 0..1500 {
+        sim.step();
+        if geom_force(sim, "finger3_proximal_pad") > 0.2 {
+            return (
+                qpos(sim, "finger3_proximal"),
+                qpos(sim, "finger3_distal"),
+                qpos(sim, "finger3_spool"),
+            );
+        }
+    }
+    panic!("the thumb's proximal link does not reach the bottle");
 }
 
 #[test]
@@ -188,21 +238,7 @@ fn the_reflex2_closes_on_a_bottle_its_distal_links_curl_on_and_its_sensors_count
     // gain, which saturates within a tenth of a second against the bottle: this test winds the
     // fingers on for a second to see the tendon and the flexure share the wind, and the pads
     // share their force, under a squeeze that holds the bottle where it stands.
-    let mut model = HandModel::resolve("reflex2").unwrap();
-    for m in &mut model.motors {
-        m.servo = Servo {
-            kp: 0.5,
-            kd: 0.03,
-            damping: Damping::InLoop,
-        };
-    }
-    let mut sim = hand_model(model, Some("water_bottle"));
-    let catalog = Catalog::default_catalog().unwrap();
-    let bottle = catalog.get("water_bottle").unwrap();
-    sim.set_object_pose(&bottle.resting_pose(UnitQuaternion::identity(), 0.0, 0.0, 0.0))
-        .unwrap();
-    sim.teleport_wrist(&palm_down(bottle.size().z + 0.012));
-    sim.step_for(0.3);
+    let mut sim = gentle_reflex2_over_bottle(None);
     let spec = sim.spec().clone();
     let scale = spec.tactile[0].scale;
     let mut r = HandReading::for_spec(&spec);
@@ -210,26 +246,7 @@ fn the_reflex2_closes_on_a_bottle_its_distal_links_curl_on_and_its_sensors_count
     for a in &r.tactile.arrays {
         assert!(a.to_counts(&scale).iter().all(|&c| c == 0), "no touch yet");
     }
-    let mut c = HandCommand::for_spec(&spec);
-    for i in 0..3 {
-        c.set(i, CommandMode::Velocity, 1.2);
-    }
-    c.set(3, CommandMode::Position, 0.0);
-    sim.command(&c).unwrap();
-    // Close until the thumb's proximal link meets the bottle, which stops it.
-    let mut stopped = None;
-    for _ in 0..1500 {
-        sim.step();
-        if geom_force(&sim, "finger3_proximal_pad") > 0.2 {
-            stopped = Some((
-                qpos(&sim, "finger3_proximal"),
-                qpos(&sim, "finger3_distal"),
-                qpos(&sim, "finger3_spool"),
-            ));
-            break;
-        }
-    }
-    let (p0, d0, s0) = stopped.expect("the thumb's proximal link reaches the bottle");
+    let (p0, d0, s0) = close_until_the_thumb_touches(&mut sim);
     sim.step_for(1.0);
     sim.check_stable().unwrap();
     let (p1, d1, s1) = (
@@ -287,8 +304,11 @@ fn the_reflex2_closes_on_a_bottle_its_distal_links_curl_on_and_its_sensors_count
                     .sum::<f64>()
                     / want;
                 let pad = format!("finger{f}_{geom}_pad");
+                // The cells can only place it between the first and last sensor: a contact on
+                // the rubber beyond them is compared with the nearest sensor.
                 let cop_contacts =
-                    contact_centre_along(&sim, &pad, parts, &format!("finger{f}_{geom}_"));
+                    contact_centre_along(&sim, &pad, parts, &format!("finger{f}_{geom}_"))
+                        .clamp(-2.0 * pitch, 2.0 * pitch);
                 assert!(
                     (cop_cells - cop_contacts).abs() < pitch,
                     "finger {f} {geom}: cells' centre {cop_cells} m, contacts' {cop_contacts} m: {cells:?}"
@@ -319,12 +339,113 @@ fn the_reflex2_closes_on_a_bottle_its_distal_links_curl_on_and_its_sensors_count
     assert!(total < 60.0);
     assert!((parts.iter().sum::<f64>() - total).abs() < 1e-9 * (1.0 + total));
     // How it is shared: nothing through the palm (the bottle hangs between the fingers), the
-    // two parallel fingers alike (the scene is symmetric about their midplane), and the thumb,
-    // opposing both, balancing their sum (the bottle is still, so the squeeze cancels).
+    // two parallel fingers alike (the scene is symmetric about their midplane), and the thumb
+    // opposing both: the bottle is still, so the hand's pushes cancel in the horizontal plane.
     assert!(parts[3] < 1e-9, "{parts:?}");
     assert!((parts[0] - parts[1]).abs() < 0.05 * parts[0], "{parts:?}");
-    let pair = parts[0] + parts[1];
-    assert!((parts[2] - pair).abs() < 0.1 * pair, "{parts:?}");
+    let (push, magnitude) = hand_push_on_object(&sim);
+    assert!(
+        push.xy().norm() < 0.1 * magnitude,
+        "{push:?} of {magnitude} N: {parts:?}"
+    );
+}
+
+/// The hand's contact forces on the object as one vector (world frame, N), and the sum of
+/// their magnitudes.
+fn hand_push_on_object(sim: &SimHand) -> (Vector3<f64>, f64) {
+    let m = &sim.scene().model;
+    let d = sim.data();
+    let name = |g: i32| {
+        m.id_to_name(MjtObjBase::mjOBJ_GEOM, g as usize)
+            .unwrap_or("")
+            .to_string()
+    };
+    let (mut push, mut magnitude) = (Vector3::zeros(), 0.0);
+    for (i, c) in d.contact().iter().enumerate() {
+        let (a, b) = (name(c.geom1), name(c.geom2));
+        let sign = match (a.starts_with("object"), b.starts_with("object")) {
+            (false, true) if a.starts_with("finger") || a.starts_with("reflex") => 1.0,
+            (true, false) if b.starts_with("finger") || b.starts_with("reflex") => -1.0,
+            _ => continue,
+        };
+        let f = d.contact_force(i);
+        let axis = |k: usize| Vector3::new(c.frame[3 * k], c.frame[3 * k + 1], c.frame[3 * k + 2]);
+        let v = axis(0) * f[0] + axis(1) * f[1] + axis(2) * f[2];
+        push += sign * v;
+        magnitude += v.norm();
+    }
+    (push, magnitude)
+}
+
+#[test]
+fn through_the_rubber_layer_the_sensors_feel_the_pads_load_where_it_presses_and_never_more() {
+    // The same closing on the bottle, the pads read as an elastic layer over the sensors.
+    let mut sim = gentle_reflex2_over_bottle(Some(Readout::Layer));
+    close_until_the_thumb_touches(&mut sim);
+    sim.step_for(1.0);
+    sim.check_stable().unwrap();
+    let spec = sim.spec().clone();
+    let mut r = HandReading::for_spec(&spec);
+    sim.read(&mut r).unwrap();
+    let front: &[&str] = &["pad", "edge_a", "edge_b"];
+    let mut felt = 0;
+    for (i, a) in r.tactile.arrays.iter().enumerate() {
+        let f = i + 1;
+        for (geom, range, parts, pitch) in [
+            ("proximal", 0..5, front, 0.008),
+            ("distal", 5..10, front, 0.007),
+            ("side_a", 10..12, &["pad"][..], 0.009),
+            ("side_b", 12..14, &["pad"][..], 0.009),
+        ] {
+            let want: f64 = parts
+                .iter()
+                .map(|part| geom_force(&sim, &format!("finger{f}_{geom}_{part}")))
+                .sum();
+            let cells = &a.cells()[range.clone()];
+            let sum: f64 = cells.iter().sum();
+            // The sensors share at most the pad's force: what presses rubber with no sensor
+            // under it is not felt.
+            assert!(
+                sum <= want * (1.0 + 1e-9) + 1e-12,
+                "finger {f} {geom}: cells {cells:?} against {want} N"
+            );
+            if range.len() < 5 || want < 0.5 {
+                continue;
+            }
+            let pad = format!("finger{f}_{geom}_pad");
+            let at = contact_centre_along(&sim, &pad, parts, &format!("finger{f}_{geom}_"));
+            felt += 1;
+            // Felt as a point load at the contacts' centre would be through the pad's 4 mm of
+            // rubber (within a factor of 2: the load is spread over several points): nearly
+            // all of it over the sensors, a part of it beyond the last one.
+            let width = 0.014;
+            let point: f64 = (0..5)
+                .map(|j| {
+                    let v = (j as f64 - 2.0) * pitch - at;
+                    footprint_share(
+                        [-width / 2.0, width / 2.0],
+                        [v - pitch / 2.0, v + pitch / 2.0],
+                        0.004,
+                    )
+                })
+                .sum();
+            let share = sum / want;
+            assert!(
+                share > 0.5 * point && share < 2.0 * point,
+                "finger {f} {geom}: {share} of {want} N felt, a point load at {at} m: {point}: {cells:?}"
+            );
+            // The sensor nearest the contacts carries the most.
+            let nearest = ((at / pitch).round() + 2.0).clamp(0.0, 4.0) as usize;
+            let peak = (0..5)
+                .max_by(|&x, &y| cells[x].total_cmp(&cells[y]))
+                .unwrap();
+            assert_eq!(
+                peak, nearest,
+                "finger {f} {geom}: contacts at {at} m: {cells:?}"
+            );
+        }
+    }
+    assert!(felt >= 3, "at least one pad a finger pressed: {felt}");
 }
 
 #[test]

@@ -16,7 +16,7 @@ use super::{
     Link, MotorModel, PadModel, PadSegment, Servo, TactileSensor,
 };
 use crate::error::SimError;
-use crate::tactile::TactileParams;
+use crate::tactile::{Readout, TactileParams};
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -33,10 +33,21 @@ struct HandFile {
     #[serde(default)]
     couplings: Vec<CouplingFile>,
     sensors: BTreeMap<String, SensorFile>,
-    pad_model: TactileParams,
+    pad_model: PadModelFile,
     imu: Option<ImuFile>,
     tactile: Vec<ArrayFile>,
     modes: ModesFile,
+}
+
+/// `[pad_model]`: the rays' start behind the pad face, then the readout: `readout = "layer"`
+/// alone, or `reach` and `patch_radius` for the elastic foundation (the default readout).
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PadModelFile {
+    probe_depth: f64,
+    readout: Option<String>,
+    reach: Option<f64>,
+    patch_radius: Option<f64>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -358,11 +369,7 @@ pub fn parse(text: &str, path: &Path) -> Result<HandModel, SimError> {
     for (k, s) in &f.sensors {
         sensors.insert(k.as_str(), sensor(&c, k, s)?);
     }
-    let pad_params = TactileParams {
-        probe_depth: c.positive("pad_model.probe_depth", f.pad_model.probe_depth)?,
-        reach: c.non_negative("pad_model.reach", f.pad_model.reach)?,
-        patch_radius: c.positive("pad_model.patch_radius", f.pad_model.patch_radius)?,
-    };
+    let pad_params = pad_model(&c, &f.pad_model)?;
     let accelerometer = match &f.imu {
         Some(imu) => Some(Accelerometer {
             sensor: c.name("imu.accelerometer", &imu.accelerometer)?,
@@ -649,6 +656,40 @@ fn servo(c: &Checker, k: &str, s: &ServoFile) -> Result<Servo, SimError> {
     }
 }
 
+fn pad_model(c: &Checker, p: &PadModelFile) -> Result<TactileParams, SimError> {
+    let probe_depth = c.positive("pad_model.probe_depth", p.probe_depth)?;
+    let readout = match (p.readout.as_deref(), p.reach, p.patch_radius) {
+        (None | Some("foundation"), Some(reach), Some(patch_radius)) => Readout::Foundation {
+            reach: c.non_negative("pad_model.reach", reach)?,
+            patch_radius: c.positive("pad_model.patch_radius", patch_radius)?,
+        },
+        (Some("layer"), None, None) => Readout::Layer,
+        (None | Some("foundation"), ..) => {
+            return Err(c.err(
+                "pad_model",
+                "the foundation readout needs both `reach` and `patch_radius`",
+            ));
+        }
+        (Some("layer"), ..) => {
+            return Err(c.err(
+                "pad_model",
+                "the layer readout takes no `reach` or `patch_radius` (its depth is the pad \
+                 geom's thickness)",
+            ));
+        }
+        (Some(other), ..) => {
+            return Err(c.err(
+                "pad_model.readout",
+                format!("unknown readout {other:?}: \"foundation\" or \"layer\""),
+            ));
+        }
+    };
+    Ok(TactileParams {
+        probe_depth,
+        readout,
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -684,7 +725,9 @@ mod tests {
             r2.accelerometer.as_ref().unwrap().sensor,
             "palm_accelerometer"
         );
-        assert_eq!(r2.pad_params.reach, 0.003);
+        assert!(
+            matches!(r2.pad_params.readout, Readout::Foundation { reach, .. } if reach == 0.003)
+        );
     }
 
     #[test]
@@ -729,6 +772,29 @@ mod tests {
         .replacen("kd = 1.0", "", 1);
         let e = error_of(&gain);
         assert!(e.contains("servos.sdh.dynamixel.p_gain"), "{e}");
+    }
+
+    #[test]
+    fn a_pad_model_is_a_foundation_with_its_reach_or_a_layer_alone() {
+        let (text, path) = sdh_text();
+        let layer = text
+            .replacen("reach = 0.001", "readout = \"layer\"", 1)
+            .replacen("patch_radius = ", "# patch_radius = ", 1);
+        let hand = parse(&layer, &path).unwrap();
+        assert_eq!(hand.pad_params.readout, Readout::Layer);
+        assert_eq!(hand.pad_params.probe_depth, 0.005);
+        let both = text.replacen("reach = 0.001", "reach = 0.001\nreadout = \"layer\"", 1);
+        let e = error_of(&both);
+        assert!(e.contains("pad_model") && e.contains("no `reach`"), "{e}");
+        let half = text.replacen("reach = 0.001", "", 1);
+        let e = error_of(&half);
+        assert!(e.contains("pad_model") && e.contains("needs both"), "{e}");
+        let unknown = text.replacen("reach = 0.001", "reach = 0.001\nreadout = \"winkler\"", 1);
+        let e = error_of(&unknown);
+        assert!(
+            e.contains("pad_model.readout") && e.contains("winkler"),
+            "{e}"
+        );
     }
 
     #[test]
