@@ -173,6 +173,19 @@ impl DataArgs {
         }
     }
 
+    /// The data set, after one line naming the table's columns it does not read.
+    fn load(&self, params: &StabilityParams) -> Result<tactus_grasp::stability::Dataset> {
+        let (set, ignored) = source::load_listing_ignored(&self.source()?, params)?;
+        if !ignored.is_empty() {
+            println!(
+                "ignored {} column(s), neither the label, the group nor a feature: {}",
+                ignored.len(),
+                ignored.join(", ")
+            );
+        }
+        Ok(set)
+    }
+
     fn params(&self) -> Result<StabilityParams> {
         let mut p: StabilityParams =
             config::load_checked(self.config.as_deref(), StabilityParams::validate)?;
@@ -187,7 +200,7 @@ pub fn run(command: Command) -> Result<()> {
     match command {
         Command::Cv { data, nested, json } => {
             let params = data.params()?;
-            let set = source::load(&data.source()?, &params)?;
+            let set = data.load(&params)?;
             let folds = folds_for(&set, &params)?;
             let (cv, baselines) = cv_in(&set, &folds, &params)?;
             print!("{}", grid_matrix(&cv));
@@ -217,7 +230,7 @@ pub fn run(command: Command) -> Result<()> {
             out,
         } => {
             let params = data.params()?;
-            let set = source::load(&data.source()?, &params)?;
+            let set = data.load(&params)?;
             let point = match c {
                 Some(c) => GridPoint {
                     sigma_t,

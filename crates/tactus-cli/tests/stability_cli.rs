@@ -295,3 +295,122 @@ fn mixed_table_grouped_and_nested() {
     let (_, berr) = text(&b);
     assert!(!b.status.success() && berr.contains("verdict"), "{berr}");
 }
+
+/// A table shaped like the public tactile grasp-stability ones: grasps of several named
+/// objects, electrode columns, a 0/1 `failed` column (1 = the grasp failed) and columns that
+/// are none of these (an id, a date, an operator, a set point, a note).
+fn write_failed_table(path: &Path, n: usize) -> (String, usize) {
+    let electrodes = 12;
+    let mut header = String::from("trial_id,date,object,operator");
+    for e in 0..electrodes {
+        header.push_str(&format!(",electrode_{e}"));
+    }
+    header.push_str(",failed,force_setpoint,notes\n");
+    let mut s = header.clone();
+    let mut held = 0;
+    for i in 0..n {
+        let p = 0.2 + 1.8 * ((i as f64 * 0.61).sin() * 0.5 + 0.5);
+        let c = (i as f64 * 1.37).cos();
+        let failed = u8::from(1.5 * (p - 1.0) - 0.8 * c * c <= 0.0);
+        held += usize::from(failed == 0);
+        s.push_str(&format!(
+            "{i},2019-05-{:02},obj_{},op{}",
+            1 + i % 28,
+            i % 8,
+            i % 2
+        ));
+        for e in 0..electrodes {
+            let d = (e as f64 - 6.0 - 3.0 * c) / 4.0;
+            s.push_str(&format!(",{:.4}", p * (-d * d).exp()));
+        }
+        s.push_str(&format!(",{failed},{}.5,run {i}\n", 5 + i % 10));
+    }
+    std::fs::write(path, s).unwrap();
+    (header, held)
+}
+
+#[test]
+fn failed_column_table_as_the_user_story_words_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("grasps.csv");
+    let (header, held) = write_failed_table(&data, 96);
+    let cfg = dir.path().join("grid.toml");
+    std::fs::write(&cfg, "sigma_t = [1.0, 4.0]\nc = [1.0, 0.01]\nfolds = 4\n").unwrap();
+    let d = data.to_str().unwrap();
+    let json = dir.path().join("cv.json");
+    let common = [
+        "--data",
+        d,
+        "--label",
+        "failed",
+        "--stable-value",
+        "0",
+        "--feature-prefix",
+        "electrode_",
+        "--config",
+        cfg.to_str().unwrap(),
+    ];
+    let mut args = vec!["stability", "cv"];
+    args.extend(common);
+    args.extend(["--group", "object", "--nested", "--json"]);
+    args.push(json.to_str().unwrap());
+    let cv = tactus(&args);
+    let (out, err) = text(&cv);
+    assert!(cv.status.success(), "{err}");
+    // The columns not read are listed, once, and only those.
+    let ignored: Vec<&str> = out.lines().filter(|l| l.contains("ignored")).collect();
+    assert_eq!(ignored.len(), 1, "{out}");
+    assert!(
+        ignored[0].ends_with(": trial_id, date, operator, force_setpoint, notes"),
+        "{}",
+        ignored[0]
+    );
+    // 0 in `failed` is a stable grasp.
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(v["cv"]["n_stable"].as_u64(), Some(held as u64), "{v}");
+    assert_eq!(v["cv"]["grouped"].as_bool(), Some(true));
+    // Grouped and nested: the best grid point's figure and the nested one, each said.
+    assert!(out.contains("grouped (whole groups held out)"), "{out}");
+    let nested = out
+        .lines()
+        .find(|l| l.trim_start().starts_with("nested accuracy"))
+        .expect(&out);
+    assert!(
+        nested.contains("4 outer grouped folds") && nested.contains("optimistic"),
+        "{nested}"
+    );
+    assert!(v["nested"]["pooled"]["accuracy"].is_f64());
+    // Train on the same table, score it: every input column kept, p_stable added.
+    let model = dir.path().join("model.json");
+    let mut args = vec!["stability", "train"];
+    args.extend(common);
+    args.extend(["--out", model.to_str().unwrap()]);
+    let tr = tactus(&args);
+    assert!(tr.status.success(), "{}", text(&tr).1);
+    let scored = dir.path().join("scored.csv");
+    let pr = tactus(&[
+        "stability",
+        "predict",
+        "--model",
+        model.to_str().unwrap(),
+        "--data",
+        d,
+        "--out",
+        scored.to_str().unwrap(),
+    ]);
+    assert!(pr.status.success(), "{}", text(&pr).1);
+    let input = std::fs::read_to_string(&data).unwrap();
+    let output = std::fs::read_to_string(&scored).unwrap();
+    assert!(
+        output.starts_with(&format!("{},p_stable\n", header.trim_end())),
+        "{output}"
+    );
+    assert_eq!(output.lines().count(), input.lines().count());
+    for (a, b) in input.lines().zip(output.lines()).skip(1) {
+        let (kept, p) = b.rsplit_once(',').unwrap();
+        assert_eq!(kept, a);
+        let p: f64 = p.parse().unwrap();
+        assert!((0.0..=1.0).contains(&p), "{b}");
+    }
+}

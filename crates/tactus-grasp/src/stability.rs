@@ -842,6 +842,17 @@ pub fn nested_cross_validate(
     folds: &[Fold],
     params: &StabilityParams,
 ) -> Result<NestedCv, GraspError> {
+    nested_cross_validate_observed(data, folds, params, &|| ())
+}
+
+/// [`nested_cross_validate`], calling `outer_done` as each outer fold is scored:
+/// `folds.len()` calls in all, for a progress bar.
+pub fn nested_cross_validate_observed(
+    data: &Dataset,
+    folds: &[Fold],
+    params: &StabilityParams,
+    outer_done: &dyn Fn(),
+) -> Result<NestedCv, GraspError> {
     data.check_trainable(2)?;
     let n = data.y.len();
     let mut probabilities = vec![f64::NAN; n];
@@ -884,6 +895,7 @@ pub fn nested_cross_validate(
             probabilities[i] = v;
         }
         chosen.push(point);
+        outer_done();
     }
     if let Some(i) = probabilities.iter().position(|p| p.is_nan()) {
         return Err(GraspError::Dataset(format!(
@@ -1596,6 +1608,32 @@ mod tests {
             text.contains("nested accuracy") && text.contains("optimistic"),
             "{text}"
         );
+    }
+
+    #[test]
+    fn nested_selection_never_reads_the_outer_test_labels() {
+        // Flipping every label of outer fold 0's test part must leave that fold's pick and its
+        // test probabilities as they were: the selection and the fit saw only the training
+        // part. The best-grid-point figure fails this (it picks on the test folds).
+        let d = table(60);
+        let p = small_params();
+        let folds = folds_for(&d, &p).unwrap();
+        let nested = nested_cross_validate(&d, &folds, &p).unwrap();
+        let mut flipped = d.clone();
+        for &i in &folds[0].test {
+            flipped.y[i] = !flipped.y[i];
+        }
+        let again = nested_cross_validate(&flipped, &folds, &p).unwrap();
+        assert_eq!(again.chosen[0], nested.chosen[0]);
+        for &i in &folds[0].test {
+            assert_eq!(again.probabilities[i], nested.probabilities[i]);
+        }
+        // The flip is seen where those grasps train: another fold's probabilities move.
+        let moved = folds[1..]
+            .iter()
+            .flat_map(|f| &f.test)
+            .any(|&i| again.probabilities[i] != nested.probabilities[i]);
+        assert!(moved);
     }
 
     #[test]

@@ -5,7 +5,7 @@
 use std::path::Path;
 
 use tactus_experiments::stability::cross_object::CrossObjectStudy;
-use tactus_experiments::stability::study::{Curve, ObjectStudy};
+use tactus_experiments::stability::study::{Curve, ObjectStudy, PooledStudy, best_baseline};
 use tactus_experiments::stability::{StabilityResults, paper_edge_rate, paper_rate, variant_key};
 use tactus_grasp::stability::{GridPoint, Selection, Variant};
 use tactus_learn::validate::CvScore;
@@ -27,9 +27,16 @@ fn point_text(p: &GridPoint) -> String {
     parts.join(", ")
 }
 
+/// What the two KLR columns of [`rates_table`] are.
+pub const RATES_NOTE: &str = "KLR, best grid point: paper 001's figure, the highest pooled \
+     accuracy over the grid, the point picked on the test folds themselves (optimistic). KLR, \
+     nested CV: the grid search repeated on each outer fold's training part alone (its own \
+     stratified inner folds), the point it picks trained there and scored on the outer test \
+     part, in the same outer folds; the points picked may differ from fold to fold.";
+
 /// Table I's layout for some object studies: a row per object and variant with KLR's rate
-/// beside the paper's (`paper(object, variant)`), the baselines' rates in the same folds, and
-/// the grid point chosen.
+/// beside the paper's (`paper(object, variant)`), KLR's nested estimate, the baselines' rates
+/// in the same folds, and the grid point chosen.
 pub fn rates_table(
     title: &str,
     studies: &[ObjectStudy],
@@ -41,7 +48,8 @@ pub fn rates_table(
             "object",
             "grasps",
             "features",
-            "KLR",
+            "KLR, best grid point",
+            "KLR, nested CV",
             "majority",
             "logistic",
             "kNN",
@@ -59,6 +67,7 @@ pub fn rates_table(
                     Value::percent(v.accuracy(), 1),
                     paper(&s.object, v.variant).map(|p| Value::percent(p, 0)),
                 ),
+                Cell::percent(v.nested_accuracy(), 1),
                 Cell::percent(v.baselines.majority.pooled.accuracy, 1),
                 Cell::percent(v.baselines.logistic.best().1.pooled.accuracy, 1),
                 Cell::percent(v.baselines.knn.best().1.pooled.accuracy, 1),
@@ -66,7 +75,77 @@ pub fn rates_table(
             ])?;
         }
     }
-    Ok(t)
+    Ok(t.with_note(RATES_NOTE))
+}
+
+/// How far the nested estimate falls below the best grid point's, over every object and
+/// variant of `studies`: the mean gap in points, and the largest, as a sentence.
+pub fn nested_gap(studies: &[ObjectStudy]) -> Option<String> {
+    let gaps: Vec<(String, f64)> = studies
+        .iter()
+        .flat_map(|s| {
+            s.variants.iter().map(move |v| {
+                (
+                    format!("{}, {}", s.object, variant_key(v.variant)),
+                    100.0 * (v.accuracy() - v.nested_accuracy()),
+                )
+            })
+        })
+        .collect();
+    let (worst, largest) = gaps
+        .iter()
+        .max_by(|a, b| a.1.total_cmp(&b.1))
+        .map(|(w, g)| (w.clone(), *g))?;
+    let mean = gaps.iter().map(|(_, g)| g).sum::<f64>() / gaps.len() as f64;
+    Some(format!(
+        "Nested CV against the best grid point: {mean:.1} points lower on average over the {} \
+         rows (largest gap {largest:.1} points, {worst}); the gap is the optimism of picking \
+         the grid point on the test folds.",
+        gaps.len()
+    ))
+}
+
+/// The pooled study: a row per variant, stratified folds beside leave-one-object-out ones
+/// (best grid point and nested), the best baseline in the leave-one-object-out folds and the
+/// points the nested search picked.
+pub fn pooled_table(p: &PooledStudy) -> Result<Table, ReportError> {
+    let stratified = format!("{}-fold stratified, best grid point", p.stratified_folds);
+    let mut t = Table::new(
+        format!(
+            "Paper 001's objects pooled ({}; {} grasps, {} stable): seen objects against an \
+             object never seen",
+            p.objects.join(", "),
+            p.n,
+            p.n_stable
+        ),
+        [
+            "features",
+            stratified.as_str(),
+            "leave-one-object-out, best grid point",
+            "leave-one-object-out, nested CV",
+            "best baseline, leave-one-object-out",
+            "grid points picked (nested)",
+        ],
+    );
+    for v in &p.variants {
+        let (name, acc) = best_baseline(&v.grouped_baselines);
+        let picks: Vec<String> = v.grouped_nested.chosen.iter().map(point_text).collect();
+        t.push_row(vec![
+            Cell::text(v.variant.label()),
+            Cell::percent(v.stratified.best().1.pooled.accuracy, 1),
+            Cell::percent(v.grouped.best().1.pooled.accuracy, 1),
+            Cell::percent(v.grouped_nested.pooled.accuracy, 1),
+            Cell::text(format!("{name}: {:.1}%", 100.0 * acc)),
+            Cell::text(picks.join("; ")),
+        ])?;
+    }
+    Ok(t.with_note(
+        "Stratified: every object in every training set (paper 001's protocol on the pooled \
+         grasps). Leave-one-object-out: each fold tests on one object's grasps, trained on the \
+         others'; best grid point as in paper 001 (picked on the held-out objects), nested with \
+         the grid search inside each outer fold, itself leave-one-object-out over the objects \
+         left. Pose is object-relative, so its kernel compares poses on different objects.",
+    ))
 }
 
 /// Plain sentences on how KLR compares with the paper and with the baselines, for the report.
@@ -319,8 +398,12 @@ pub fn section(report: &mut Report, r: &StabilityResults, out: &Path) -> Result<
         "Kernel logistic regression (Eq. 3, 4) with the product kernel of Eq. 6 to 9 on the six \
          pads' image moments (Eq. 1), the tracked object-relative hand pose and the approach \
          angle. {}-fold stratified cross-validation (seed {}) over sigma_t in {:?} and c in \
-         {:?}; the baselines are scored in the same folds. The rate in brackets is the paper's.",
-        model.folds, model.seed, model.sigma_t, model.c
+         {:?}; the baselines are scored in the same folds. The rate in brackets is the paper's. \
+         Beside paper 001's figure (the best grid point's accuracy, the headline), each row \
+         gives the nested-CV accuracy (the whole grid searched again in {} inner folds of each \
+         outer fold's training part); and the objects' grasps pooled are scored with whole \
+         objects held out.",
+        model.folds, model.seed, model.sigma_t, model.c, model.folds
     ));
     for study in r.all_studies() {
         let Some(both) = study.variant(Variant::TactilePose) else {
@@ -381,6 +464,10 @@ pub fn section(report: &mut Report, r: &StabilityResults, out: &Path) -> Result<
         &|_, v| paper_edge_rate(v),
     )?);
     let all: Vec<ObjectStudy> = r.all_studies().into_iter().cloned().collect();
+    if let Some(line) = nested_gap(&all) {
+        s.paragraph(line);
+    }
+    s.table(pooled_table(&r.pooled)?);
     for line in verdicts(&all, &|o, v| {
         paper_rate(o, v).or_else(|| (o == "box").then(|| paper_edge_rate(v)).flatten())
     }) {

@@ -68,8 +68,9 @@ fn the_stability_section_shows_the_studies_numbers() {
     assert_eq!((r.studies.len(), r.curves.len()), (2, 2));
     let mut report = Report::new("test").with_run(Run::this_process(1));
     tactus_report::stability::section(&mut report, &r, dir.path()).unwrap();
-    // Table I, the edge, two curve tables, calibration, selection, cross-object.
-    assert_eq!(report.sections()[0].tables().count(), 7);
+    // Table I, the edge, the pooled objects, two curve tables, calibration, selection,
+    // cross-object.
+    assert_eq!(report.sections()[0].tables().count(), 8);
     report.write(dir.path()).unwrap();
     for f in [
         "stability_fig6_detergent_bottle.png",
@@ -98,6 +99,34 @@ fn the_stability_section_shows_the_studies_numbers() {
         let paper = &row[3]["compared"]["paper"]["percent"]["fraction"];
         let expected = tactus_experiments::stability::paper_rate(&study.object, variant.variant);
         assert_eq!(paper.as_f64(), expected, "{row:?}");
+        // The nested estimate beside it, from the same study.
+        let nested = &row[4]["value"]["percent"]["fraction"];
+        assert_eq!(nested.as_f64(), Some(variant.nested_accuracy()), "{row:?}");
+    }
+    // The header says which KLR column is which.
+    let section = &report.sections()[0];
+    let table_i = section.tables().next().unwrap();
+    assert_eq!(
+        &table_i.header()[3..5],
+        ["KLR, best grid point", "KLR, nested CV"]
+    );
+    // The pooled objects: a row per variant, stratified beside leave-one-object-out (best
+    // grid point, nested), as the pooled study found them.
+    let (title, rows) = t
+        .iter()
+        .find(|(title, _)| title.contains("pooled"))
+        .expect("the pooled table");
+    assert!(
+        title.contains("detergent_bottle, coffee_pot, box"),
+        "{title}"
+    );
+    assert_eq!(rows.len(), 3);
+    for (row, v) in rows.iter().zip(&r.pooled.variants) {
+        let cell = |k: usize| row[k]["value"]["percent"]["fraction"].as_f64();
+        assert_eq!(cell(1), Some(v.stratified.best().1.pooled.accuracy));
+        assert_eq!(cell(2), Some(v.grouped.best().1.pooled.accuracy));
+        assert_eq!(cell(3), Some(v.grouped_nested.pooled.accuracy));
+        assert_eq!(v.grouped.folds, 3);
     }
     // The cross-object table: KLR with the object block first, its novel accuracy as found.
     let (title, rows) = t.last().unwrap();

@@ -7,7 +7,7 @@ use tactus_io::dataset;
 
 use super::ExperimentParams;
 use super::cross_object::{self, CrossObjectStudy};
-use super::study::{Curve, ObjectStudy, learning_curves, study_object};
+use super::study::{Curve, ObjectStudy, PooledStudy, learning_curves, pooled_study, study_object};
 use crate::demo::DemoContext;
 use crate::error::ExperimentError;
 use crate::world::{
@@ -23,6 +23,9 @@ pub struct StabilityResults {
     pub studies: Vec<ObjectStudy>,
     /// IV-B: the box's top edge.
     pub edge: ObjectStudy,
+    /// Beyond the paper: IV-A's and IV-B's grasps in one data set, stratified folds beside
+    /// leave-one-object-out ones.
+    pub pooled: PooledStudy,
     /// Fig. 6: the learning curves of each of `studies`, in the same order.
     pub curves: Vec<Vec<Curve>>,
     /// Beyond the paper: one model for paper 002's objects, scored on its novel ones.
@@ -56,6 +59,8 @@ pub fn demo(ctx: &DemoContext) -> Result<StabilityResults, ExperimentError> {
         .collect::<Result<Vec<ObjectStudy>, _>>()?;
     let dedge = records(ctx, FILE_001_EDGE)?;
     let edge = study_object(&dedge, "box", model, ctx.progress)?;
+    let pooled: Vec<GraspRecord> = d001.iter().chain(&dedge).cloned().collect();
+    let pooled = pooled_study(&pooled, model, ctx.progress)?;
     let curves = studies
         .iter()
         .map(|study| learning_curves(&d001, study, model, &params.curve, ctx.progress))
@@ -73,6 +78,7 @@ pub fn demo(ctx: &DemoContext) -> Result<StabilityResults, ExperimentError> {
         params,
         studies,
         edge,
+        pooled,
         curves,
         cross_object,
     })

@@ -1,7 +1,9 @@
 //! Paper 001 in simulation: grasp stability from touch and pose by kernel logistic regression.
 //!
 //! - [`study`]: Table I (IV-A, detergent bottle and coffee pot) and the box edge (IV-B), the
-//!   three variants and the baselines in the same folds, and the learning curves of Fig. 6;
+//!   three variants and the baselines in the same folds, the nested-CV estimate beside the
+//!   paper's best-grid-point figure, the objects pooled with whole objects held out, and the
+//!   learning curves of Fig. 6;
 //! - [`cross_object`]: beyond the paper, one model for the catalog (object identity and size
 //!   as features), scored on paper 002's novel objects that it never saw;
 //! - [`source`]: the data paths of `tactus stability` (a grasp dataset, or a user's CSV);
@@ -75,8 +77,9 @@ impl ExperimentParams {
     /// The parameters for a budget, seeded with `seed`.
     ///
     /// [`Budget::Full`] is [`ExperimentParams::default`]. [`Budget::Reduced`] keeps the paper's
-    /// 10 folds and the whole `sigma_t` x `c` grid (Table I costs seconds; the demo's data, not
-    /// the grid, is what is reduced), and draws the learning curves at 20%, 40%, ..., 100% with
+    /// 10 folds and the whole `sigma_t` x `c` grid, also as the inner grid of nested CV (Table I
+    /// costs seconds, its nested estimate ten times that; the demo's data, not the grid, is what
+    /// is reduced), and draws the learning curves at 20%, 40%, ..., 100% with
     /// 4 cross-validations each instead of 9 fractions with 10.
     pub fn for_budget(budget: Budget, seed: u64) -> Self {
         let mut p = Self::default();

@@ -107,6 +107,15 @@ fn feature_columns(
 
 /// Loads the data set of `source`.
 pub fn load(source: &Source, params: &StabilityParams) -> Result<Dataset, ExperimentError> {
+    Ok(load_listing_ignored(source, params)?.0)
+}
+
+/// [`load`], and the table's columns that are neither the label, the group nor a feature, in
+/// file order (none for a grasp dataset), so a user sees once what the model did not read.
+pub fn load_listing_ignored(
+    source: &Source,
+    params: &StabilityParams,
+) -> Result<(Dataset, Vec<String>), ExperimentError> {
     match source {
         Source::Grasps {
             path,
@@ -114,7 +123,10 @@ pub fn load(source: &Source, params: &StabilityParams) -> Result<Dataset, Experi
             variant,
         } => {
             let records = one_object(path, dataset::read(path)?.records, object.as_deref())?;
-            Ok(Dataset::for_variant(&records, *variant, params)?)
+            Ok((
+                Dataset::for_variant(&records, *variant, params)?,
+                Vec::new(),
+            ))
         }
         Source::Table {
             path,
@@ -147,14 +159,21 @@ pub fn load(source: &Source, params: &StabilityParams) -> Result<Dataset, Experi
                 label,
                 &features,
             )?;
-            Ok(match group {
+            let ignored = table
+                .columns()
+                .iter()
+                .filter(|c| *c != label && Some(*c) != group.as_ref() && !features.contains(c))
+                .cloned()
+                .collect();
+            let d = match group {
                 Some(g) => {
                     let j = table.column_index(g)?;
                     let names: Vec<String> = table.fields().iter().map(|f| f[j].clone()).collect();
                     d.with_groups(&names)?
                 }
                 None => d,
-            })
+            };
+            Ok((d, ignored))
         }
     }
 }
