@@ -123,6 +123,7 @@ pub fn pooled_table(p: &PooledStudy) -> Result<Table, ReportError> {
             stratified.as_str(),
             "leave-one-object-out, best grid point",
             "leave-one-object-out, nested CV",
+            "majority class, leave-one-object-out",
             "best baseline, leave-one-object-out",
             "grid points picked (nested)",
         ],
@@ -135,6 +136,7 @@ pub fn pooled_table(p: &PooledStudy) -> Result<Table, ReportError> {
             Cell::percent(v.stratified.best().1.pooled.accuracy, 1),
             Cell::percent(v.grouped.best().1.pooled.accuracy, 1),
             Cell::percent(v.grouped_nested.pooled.accuracy, 1),
+            Cell::percent(v.grouped_baselines.majority.pooled.accuracy, 1),
             Cell::text(format!("{name}: {:.1}%", 100.0 * acc)),
             Cell::text(picks.join("; ")),
         ])?;
@@ -144,7 +146,9 @@ pub fn pooled_table(p: &PooledStudy) -> Result<Table, ReportError> {
          grasps). Leave-one-object-out: each fold tests on one object's grasps, trained on the \
          others'; best grid point as in paper 001 (picked on the held-out objects), nested with \
          the grid search inside each outer fold, itself leave-one-object-out over the objects \
-         left. Pose is object-relative, so its kernel compares poses on different objects.",
+         left. The majority class is the training objects' more frequent outcome: below 50% \
+         when the held-out object's stable share lies on the other side of one half. Pose is \
+         object-relative, so its kernel compares poses on different objects.",
     ))
 }
 

@@ -126,6 +126,7 @@ fn the_stability_section_shows_the_studies_numbers() {
         assert_eq!(cell(1), Some(v.stratified.best().1.pooled.accuracy));
         assert_eq!(cell(2), Some(v.grouped.best().1.pooled.accuracy));
         assert_eq!(cell(3), Some(v.grouped_nested.pooled.accuracy));
+        assert_eq!(cell(4), Some(v.grouped_baselines.majority.pooled.accuracy));
         assert_eq!(v.grouped.folds, 3);
     }
     // The cross-object table: KLR with the object block first, its novel accuracy as found.
