@@ -4,8 +4,9 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
-use clap::{Subcommand, ValueEnum};
+use clap::{Args, Subcommand, ValueEnum};
 use tactus_experiments::control::recordings::{self, Experiment};
+use tactus_experiments::control::shard::{TableRun, TableShard};
 use tactus_experiments::control::{self, CLASSES, ControllerKind, PickPlaceConfig, TrialSetup};
 use tactus_grasp::controller::ControllerConfig;
 use tactus_grasp::recording::Recording;
@@ -15,6 +16,7 @@ use tactus_report::control::{
 };
 use tactus_report::{Report, Run, Table};
 use tactus_sim::Catalog;
+use tactus_sim::collect::Shard;
 
 use crate::config;
 use crate::progress::Bars;
@@ -70,29 +72,16 @@ pub enum Command {
     },
     /// The pick-and-place table: randomised trials per object class, faithful against improved
     /// controller, written as CSV and printed.
-    Table {
-        /// Trials per object and controller.
-        #[arg(long, default_value_t = 50)]
-        trials: usize,
-        /// Objects, comma-separated (default: the four classes of the table).
-        #[arg(long, value_delimiter = ',')]
-        objects: Vec<String>,
-        #[arg(long, default_value_t = 1)]
-        seed: u64,
-        /// Scenario configuration (TOML).
-        #[arg(long)]
-        config: Option<PathBuf>,
-        /// Controller configuration (TOML, the layout of configs/controller.toml) that replaces
-        /// the improved controller's, to measure a variant of your own against the faithful one.
-        #[arg(long)]
-        improved_config: Option<PathBuf>,
-        /// More controllers on the same trials, each NAME=FILE (a controller configuration in
-        /// the layout of configs/controller.toml, e.g. configs/variants/load_coupled.toml);
-        /// repeatable. Each gets its rows in every table, labelled NAME.
-        #[arg(long = "variant", value_name = "NAME=FILE")]
-        variants: Vec<String>,
-        /// Directory for pick_place_summary.csv, pick_place_trials.csv and the tables as JSON
-        /// (pick-and-place.json: the run, every table cell as a typed number).
+    Table(TableArgs),
+    /// Join the shards of a table (`tactus control table --shard K/N`, run on N machines) into
+    /// the table one machine would have made: the same pick_place_summary.csv,
+    /// pick_place_trials.csv and tables, byte for byte. Refuses, naming the file, shards of
+    /// another table, a repeated or missing shard, or a trial found twice.
+    Merge {
+        /// The shard files (DIR/pick_place_shard_K_of_N.json of each machine), in any order.
+        #[arg(required = true)]
+        shards: Vec<PathBuf>,
+        /// Directory for the joined table's files.
         #[arg(long, default_value = "out/control")]
         out: PathBuf,
     },
@@ -179,23 +168,8 @@ pub fn run(command: Command) -> Result<()> {
             index,
             record.as_deref(),
         ),
-        Command::Table {
-            trials,
-            objects,
-            seed,
-            config,
-            improved_config,
-            variants,
-            out,
-        } => table(
-            trials,
-            &objects,
-            seed,
-            config.as_deref(),
-            improved_config.as_deref(),
-            &variants,
-            &out,
-        ),
+        Command::Table(args) => table(&args),
+        Command::Merge { shards, out } => merge(&shards, &out),
         Command::Replay {
             recording,
             lowpass,
@@ -368,30 +342,57 @@ fn variant_arg<'a>(
 }
 
 #[allow(clippy::too_many_arguments)]
-fn table(
+/// `tactus control table`'s arguments.
+#[derive(Debug, Args)]
+pub struct TableArgs {
+    /// Trials per object and controller.
+    #[arg(long, default_value_t = 50)]
     trials: usize,
-    objects: &[String],
+    /// Objects, comma-separated (default: the four classes of the table).
+    #[arg(long, value_delimiter = ',')]
+    objects: Vec<String>,
+    #[arg(long, default_value_t = 1)]
     seed: u64,
-    config_path: Option<&Path>,
-    improved_path: Option<&Path>,
-    variants: &[String],
-    out: &Path,
-) -> Result<()> {
-    if trials == 0 {
+    /// Scenario configuration (TOML).
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// Controller configuration (TOML, the layout of configs/controller.toml) that replaces
+    /// the improved controller's, to measure a variant of your own against the faithful one.
+    #[arg(long)]
+    improved_config: Option<PathBuf>,
+    /// More controllers on the same trials, each NAME=FILE (a controller configuration in
+    /// the layout of configs/controller.toml, e.g. configs/variants/load_coupled.toml);
+    /// repeatable. Each gets its rows in every table, labelled NAME.
+    #[arg(long = "variant", value_name = "NAME=FILE")]
+    variants: Vec<String>,
+    /// Run only shard K of N (e.g. `--shard 2/8`, on the eighth of N machines): the trials
+    /// whose index modulo N is K-1, of every object and controller. Writes
+    /// DIR/pick_place_shard_K_of_N.json; `tactus control merge` joins the N files into the
+    /// table.
+    #[arg(long, value_name = "K/N")]
+    shard: Option<Shard>,
+    /// Directory for pick_place_summary.csv, pick_place_trials.csv and the tables as JSON
+    /// (pick-and-place.json: the run, every table cell as a typed number).
+    #[arg(long, default_value = "out/control")]
+    out: PathBuf,
+}
+
+fn table(a: &TableArgs) -> Result<()> {
+    if a.trials == 0 {
         bail!("--trials must be at least 1");
     }
-    let cfg = scenario(config_path)?;
+    let cfg = scenario(a.config.as_deref())?;
     let catalog = Catalog::default_catalog()?;
-    let objects: Vec<&str> = if objects.is_empty() {
+    let objects: Vec<&str> = if a.objects.is_empty() {
         CLASSES.to_vec()
     } else {
-        objects.iter().map(String::as_str).collect()
+        a.objects.iter().map(String::as_str).collect()
     };
     let mut controllers = control::both_controllers(cfg.sensor_rate_hz);
-    if let Some(p) = improved_path {
+    if let Some(p) = &a.improved_config {
         controllers[1].1 = controller_file(p, cfg.sensor_rate_hz)?;
     }
-    for v in variants {
+    for v in &a.variants {
         let (name, file) = variant_arg(v, &controllers)?;
         let c = controller_file(file, cfg.sensor_rate_hz)?;
         controllers.push((name.to_string(), c));
@@ -402,19 +403,66 @@ fn table(
         cfg: &cfg,
         objects: &objects,
         controllers: &controllers,
-        trials,
-        seed,
+        trials: a.trials,
+        seed: a.seed,
+        shard: a.shard,
     }
     .run(&Bars::default())?;
-    let rows = control::summaries(&results);
-    let [summary, per_trial] = write_csvs(out, &rows, &results)?;
-    let mut report = Report::new("tactus control table").with_run(Run::this_process(seed));
+    let run = TableRun {
+        cfg,
+        objects: objects.iter().map(|o| o.to_string()).collect(),
+        controllers,
+        trials: a.trials,
+        seed: a.seed,
+    };
+    if let Some(shard) = a.shard {
+        std::fs::create_dir_all(&a.out).with_context(|| a.out.display().to_string())?;
+        let path = a.out.join(format!(
+            "pick_place_shard_{}_of_{}.json",
+            shard.index, shard.count
+        ));
+        let n = results.len();
+        TableShard::new(shard, run, results).write(&path)?;
+        println!(
+            "shard {shard}: {n} trials in {:.0} s; wrote {} (join the {} shards with `tactus \
+             control merge`)",
+            started.elapsed().as_secs_f64(),
+            path.display(),
+            shard.count
+        );
+        return Ok(());
+    }
+    write_table(&run, &results, &a.out, started)
+}
+
+/// Joins shard files into the table and writes it as `table` does.
+fn merge(paths: &[PathBuf], out: &Path) -> Result<()> {
+    let started = std::time::Instant::now();
+    let shards = paths
+        .iter()
+        .map(|p| Ok((p.clone(), TableShard::read(p)?)))
+        .collect::<Result<Vec<_>>>()?;
+    let (run, results) = control::shard::merge(&shards)?;
+    write_table(&run, &results, out, started)
+}
+
+/// Writes the table of `results` (the trials of `run`, in its order) into `out` and prints it.
+fn write_table(
+    run: &TableRun,
+    results: &[control::TrialMetrics],
+    out: &Path,
+    started: std::time::Instant,
+) -> Result<()> {
+    let cfg = &run.cfg;
+    let rows = control::summaries(results);
+    let [summary, per_trial] = write_csvs(out, &rows, results)?;
+    let mut report = Report::new("tactus control table").with_run(Run::this_process(run.seed));
     let section = report.section("Pick and place");
     section.table(summary_table(
-        &summary_title(&cfg.hand, cfg.sensor_rate_hz, trials, seed),
+        &summary_title(&cfg.hand, cfg.sensor_rate_hz, run.trials, run.seed),
         &rows,
     )?);
-    section.table(stages_table("Where the trials went wrong", &results)?);
+    section.table(stages_table("Where the trials went wrong", results)?);
     for t in report.sections()[0].tables() {
         print_table(t);
     }

@@ -105,6 +105,7 @@ fn the_table_is_the_same_on_one_or_two_threads() {
                     controllers: &controllers,
                     trials: 2,
                     seed: 11,
+                    shard: None,
                 }
                 .run(&Silent)
                 .unwrap()
@@ -139,6 +140,7 @@ fn the_improved_controller_places_the_can_the_faithful_one_drops() {
         controllers: &control::both_controllers(cfg.sensor_rate_hz),
         trials: 4,
         seed: 1,
+        shard: None,
     }
     .run(&Silent)
     .unwrap();
@@ -189,6 +191,87 @@ fn the_improved_controller_places_the_can_the_faithful_one_drops() {
             .filter(|m| m.picked && !m.dropped && !m.released_early)
             .all(|m| m.touch_down_detected() && !m.place_timed_out),
         "{improved:?}"
+    );
+}
+
+/// Three machines each run a shard of a table; the merged trials are the one machine's, in its
+/// order, and shards that do not make one table are refused, naming the file.
+#[test]
+fn a_table_run_in_shards_merges_into_the_one_machine_table() {
+    use std::path::PathBuf;
+    use tactus_experiments::control::shard::{TableRun, TableShard, merge};
+    use tactus_sim::collect::Shard;
+    let catalog = Catalog::default_catalog().unwrap();
+    let cfg = PickPlaceConfig::default();
+    let controllers = control::both_controllers(cfg.sensor_rate_hz);
+    let batch = |shard: Option<Shard>| {
+        control::Batch {
+            catalog: &catalog,
+            cfg: &cfg,
+            objects: &["paper_cup"],
+            controllers: &controllers,
+            trials: 4,
+            seed: 5,
+            shard,
+        }
+        .run(&Silent)
+        .unwrap()
+    };
+    let whole = batch(None);
+    let run = TableRun {
+        cfg: cfg.clone(),
+        objects: vec!["paper_cup".into()],
+        controllers: controllers.clone(),
+        trials: 4,
+        seed: 5,
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let mut shards = Vec::new();
+    for k in 1..=3 {
+        let shard = Shard::new(k, 3).unwrap();
+        let results = batch(Some(shard));
+        // Trials 0 and 3 are shard 1's, 1 shard 2's, 2 shard 3's: of both controllers.
+        assert_eq!(results.len(), if k == 1 { 4 } else { 2 });
+        let path = dir.path().join(format!("shard{k}.json"));
+        TableShard::new(shard, run.clone(), results)
+            .write(&path)
+            .unwrap();
+        shards.push((path.clone(), TableShard::read(&path).unwrap()));
+    }
+    // In any order of the files.
+    shards.reverse();
+    let (merged_run, merged) = merge(&shards).unwrap();
+    assert_eq!(merged_run, run);
+    assert_eq!(merged, whole);
+
+    let name = |e: String, file: &PathBuf| {
+        assert!(e.contains(&file.display().to_string()), "{e}");
+    };
+    // A shard given twice, one missing, one of another table.
+    let twice = vec![shards[0].clone(), shards[1].clone(), shards[0].clone()];
+    let e = merge(&twice).unwrap_err().to_string();
+    assert!(e.contains("is also"), "{e}");
+    name(e, &shards[0].0);
+    let e = merge(&shards[..2]).unwrap_err().to_string();
+    assert!(e.contains("missing") && e.contains("1/3"), "{e}");
+    let mut other = shards.clone();
+    other[1].1.run.seed = 6;
+    let e = merge(&other).unwrap_err().to_string();
+    assert!(e.contains("another table"), "{e}");
+    name(e, &other[1].0);
+    // A trial moved into a shard it does not belong to.
+    let mut moved = shards.clone();
+    let stray = moved[2].1.results.pop().unwrap();
+    moved[0].1.results.push(stray);
+    let e = merge(&moved).unwrap_err().to_string();
+    assert!(e.contains("is not shard"), "{e}");
+    // A file of another kind.
+    let bad = dir.path().join("bad.json");
+    std::fs::write(&bad, r#"{"format": "tactus.dataset", "version": 1}"#).unwrap();
+    let e = TableShard::read(&bad).unwrap_err().to_string();
+    assert!(
+        e.contains("bad.json") && e.contains("tactus.pick_place.shard"),
+        "{e}"
     );
 }
 

@@ -13,6 +13,7 @@ pub mod config;
 pub mod faults;
 pub mod metrics;
 pub mod recordings;
+pub mod shard;
 pub mod trajectory;
 pub mod trial;
 
@@ -21,6 +22,7 @@ use std::sync::Arc;
 use rayon::prelude::*;
 use serde::Serialize;
 use tactus_grasp::controller::{ControllerConfig, GripLaw, LoadCoupling, PlacementDetector};
+use tactus_sim::collect::Shard;
 use tactus_sim::mjcf::WorldOptions;
 use tactus_sim::{Catalog, HandModel, Scene};
 
@@ -177,6 +179,8 @@ pub struct Batch<'a> {
     pub controllers: &'a [(String, ControllerConfig)],
     pub trials: usize,
     pub seed: u64,
+    /// Only this shard's trials (every trial when `None`): see [`shard`].
+    pub shard: Option<Shard>,
 }
 
 impl Batch<'_> {
@@ -194,7 +198,9 @@ impl Batch<'_> {
             let s = tactus_core::seed::sub_seed(self.seed, &w.object.name);
             for (label, c) in self.controllers {
                 for i in 0..self.trials as u64 {
-                    jobs.push((w, label.as_str(), c, TrialSetup::draw(cfg, &w.object, s, i)));
+                    if self.shard.is_none_or(|k| k.contains(i)) {
+                        jobs.push((w, label.as_str(), c, TrialSetup::draw(cfg, &w.object, s, i)));
+                    }
                 }
             }
         }
@@ -267,6 +273,7 @@ pub fn demo(ctx: &DemoContext) -> Result<ControlResults, ExperimentError> {
         controllers: &both_controllers(cfg.sensor_rate_hz),
         trials,
         seed: ctx.seed,
+        shard: None,
     }
     .run(ctx.progress)?;
     let summaries = summaries(&results);
