@@ -25,7 +25,8 @@ pub enum Command {
         /// Training objects (default: paper 002's four).
         #[arg(long, value_delimiter = ',')]
         objects: Vec<String>,
-        /// Experiment configuration (TOML, keys of CorrectionConfig; its `model` table is used).
+        /// Experiment configuration (TOML, keys of CorrectionConfig; its `model` table is used;
+        /// configs/correction.toml holds the defaults).
         #[arg(long)]
         config: Option<PathBuf>,
         #[arg(long, default_value_t = 1)]
@@ -79,6 +80,8 @@ pub enum Command {
         /// The smaller version (the demo's: fewer optimiser iterations and corrections).
         #[arg(long)]
         reduced: bool,
+        /// Experiment configuration (TOML, keys of CorrectionConfig; configs/correction.toml
+        /// holds the defaults, Section V's protocol).
         #[arg(long)]
         config: Option<PathBuf>,
     },

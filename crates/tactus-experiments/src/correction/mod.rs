@@ -758,3 +758,21 @@ pub fn write_json(
     tactus_io::atomic::write(path, text.as_bytes())?;
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_shipped_file_is_the_papers_protocol_and_bad_values_are_refused() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../configs/correction.toml");
+        let text = std::fs::read_to_string(path).unwrap();
+        let c: CorrectionConfig = toml::from_str(&text).unwrap();
+        assert_eq!(c, CorrectionConfig::paper());
+        c.validate().unwrap();
+        let bad = text.replacen("known_test = 60", "known_test = 0", 1);
+        let c: CorrectionConfig = toml::from_str(&bad).unwrap();
+        assert!(c.validate().is_err());
+        assert!(toml::from_str::<CorrectionConfig>("known_tests = 60").is_err());
+    }
+}
