@@ -280,7 +280,8 @@ pub fn run(c: Command) -> Result<()> {
             let results = correction::demo_with(&ctx, &cfg)?;
             let mut report = tactus_report::Report::new("Grasp correction (paper 002)")
                 .with_run(tactus_report::Run::this_process(seed));
-            tactus_report::correction::section(&mut report, &results, &out)?;
+            let pictures = correction::demo_pictures(&ctx, &results)?;
+            tactus_report::correction::section(&mut report, &results, &pictures, &out)?;
             for s in report.sections() {
                 for t in s.tables() {
                     println!("{}", t.to_terminal());

@@ -45,19 +45,22 @@ pub fn run(args: Args) -> Result<()> {
     tactus_report::world::section(&mut report, &tactus_experiments::world::demo(&ctx)?, out)?;
     print_last(&report);
     let control = tactus_experiments::control::demo(&ctx)?;
-    tactus_report::control::section(&mut report, &control, out)?;
+    let pictures = tactus_experiments::control::demo_pictures(&ctx, &control)?;
+    tactus_report::control::section(&mut report, &control, &pictures, out)?;
     print_last(&report);
     let stability = tactus_experiments::stability::demo(&ctx)?;
     tactus_report::stability::section(&mut report, &stability, out)?;
     print_last(&report);
     let reflex = tactus_experiments::reflex::demo(&ctx)?;
-    tactus_report::reflex::section(&mut report, &reflex.result)?;
+    let pictures = tactus_experiments::reflex::demo_pictures(&ctx, &reflex)?;
+    tactus_report::reflex::section(&mut report, &reflex.result, &pictures, out)?;
     print_last(&report);
     let correction = tactus_experiments::correction::demo(&ctx)?;
-    tactus_report::correction::section(&mut report, &correction, out)?;
+    let pictures = tactus_experiments::correction::demo_pictures(&ctx, &correction)?;
+    tactus_report::correction::section(&mut report, &correction, &pictures, out)?;
     print_last(&report);
-    let lfd = tactus_experiments::lfd::demo(&ctx)?;
-    tactus_report::lfd::section(&mut report, &lfd, out)?;
+    let (lfd, pictures) = tactus_experiments::lfd::demo(&ctx)?;
+    tactus_report::lfd::section(&mut report, &lfd, &pictures, out)?;
     print_last(&report);
     let path = report.write(&args.out)?;
     println!(

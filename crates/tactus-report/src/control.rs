@@ -2,6 +2,7 @@
 //! the same as CSV, the replays of the recordings as charts (Fig. 3.1 and 3.2's analogues), and
 //! the demo's section that gathers them.
 use std::path::{Path, PathBuf};
+use tactus_experiments::pictures::{Pictures, Series};
 
 use tactus_experiments::control::trial::{ScriptStage, TrialMetrics};
 use tactus_experiments::control::{ClassSummary, ControlResults, LOSS_STAGES, groups};
@@ -95,7 +96,14 @@ pub fn foxglove_layout(fingers: usize) -> serde_json::Value {
 
 /// Paper 003's section of the demo report: the table, where the trials went wrong, the CSV
 /// files and the replays' figures, written into `out`.
-pub fn section(report: &mut Report, r: &ControlResults, out: &Path) -> Result<(), ReportError> {
+/// Paper 003's section; `pictures` are one trial's stages
+/// (`tactus_experiments::control::demo_pictures`).
+pub fn section(
+    report: &mut Report,
+    r: &ControlResults,
+    pictures: &Pictures<Series>,
+    out: &Path,
+) -> Result<(), ReportError> {
     write_csvs(out, &r.summaries, &r.results)?;
     let fingers = r.recordings.first().map_or(0, |rec| rec.fingers);
     let layout =
@@ -165,6 +173,11 @@ pub fn section(report: &mut Report, r: &ControlResults, out: &Path) -> Result<()
          beside them is a layout of their pressures, slip cue, phases and events (import it from \
          Foxglove's layout menu)."
     ));
+    s.paragraph(
+        "One trial drawn again stage by stage (its draws are seeded), each moment beside the \
+         TakkTile pressures the controller read then, one strip of cells a finger.",
+    );
+    crate::pictures::series(s, pictures, "the pick-and-place stages", out)?;
     crate::faults::section(s, &r.faults, out)
 }
 

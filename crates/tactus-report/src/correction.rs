@@ -4,6 +4,8 @@
 //! tactile prediction error, the alignment, and the ARD weights (Fig. 5).
 use std::path::Path;
 
+use tactus_experiments::pictures::{Pictures, Series};
+
 use tactus_experiments::correction::{
     Confusion, CorrectionResults, MethodSummary, PAPER_IDENTITY, PAPER_KNOWN_GP, PAPER_KNOWN_MRD,
     PAPER_NOVEL_MRD,
@@ -248,7 +250,14 @@ fn tactile_chart(r: &CorrectionResults) -> Option<HeatmapGrid> {
 }
 
 /// Paper 002's section of a report.
-pub fn section(report: &mut Report, r: &CorrectionResults, out: &Path) -> Result<(), ReportError> {
+/// `pictures` are a failed grasp and its correction
+/// (`tactus_experiments::correction::demo_pictures`).
+pub fn section(
+    report: &mut Report,
+    r: &CorrectionResults,
+    pictures: &Pictures<Series>,
+    out: &Path,
+) -> Result<(), ReportError> {
     let s = report.section("Paper 002: grasp correction with MRD, executed on the SDH");
     s.paragraph(
         "The explored grasps of the box, oval, cylindrical and spray bottles are aligned, \
@@ -339,5 +348,11 @@ pub fn section(report: &mut Report, r: &CorrectionResults, out: &Path) -> Result
             ),
         );
     }
-    Ok(())
+    s.paragraph(
+        "A failed grasp beside its correction (as the paper's Fig. 7 and 9): the failed grasp's \
+         trial and the executed MRD correction's trial, both run again (each is seeded), drawn \
+         as the hand has closed and after the lift and hold, beside the distal and proximal pads' \
+         counts when the hand closed.",
+    );
+    crate::pictures::series(s, pictures, "the corrected grasps", out)
 }

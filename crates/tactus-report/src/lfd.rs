@@ -4,6 +4,8 @@
 //! one grasp (Fig. 6) and the confusion matrices as images.
 use std::path::Path;
 
+use tactus_experiments::pictures::{Pictures, Series};
+
 use tactus_experiments::lfd::simulate::Source;
 use tactus_experiments::lfd::{Confusion, LfdResult, SimulationResult};
 
@@ -339,7 +341,13 @@ pub fn figures(r: &LfdResult, out: &Path) -> Result<Vec<(Rendered, String)>, Rep
 }
 
 /// Paper 004's section of the demo report.
-pub fn section(report: &mut Report, r: &LfdResult, out: &Path) -> Result<(), ReportError> {
+/// `pictures` are the mapped postures on the robot hands (`tactus_experiments::lfd::demo`).
+pub fn section(
+    report: &mut Report,
+    r: &LfdResult,
+    pictures: &Pictures<Series>,
+    out: &Path,
+) -> Result<(), ReportError> {
     let figures = figures(r, out)?;
     let s = report.section("Paper 004: learning grasps from human demonstration");
     s.paragraph(format!(
@@ -394,13 +402,20 @@ pub fn section(report: &mut Report, r: &LfdResult, out: &Path) -> Result<(), Rep
     for (image, caption) in &figures {
         s.figure(image, caption.clone());
     }
-    Ok(())
+    s.paragraph(
+        "The mapped postures on the robot hands: the network's posture for the first held-out \
+         demonstration of each power grasp, driven on each scheme's hand with the grasp's \
+         cylinder on the palm, drawn where it left the hand, beside the distal pads' counts then \
+         (the precision grasps are not simulated).",
+    );
+    crate::pictures::series(s, pictures, "the mapped postures", out)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use tactus_experiments::lfd::{LfdConfig, run};
+    use tactus_experiments::lfd::LfdConfig;
+    use tactus_experiments::lfd::pictures::run_pictured;
 
     #[test]
     fn the_section_has_both_tables_the_headlines_and_the_figures() {
@@ -409,10 +424,30 @@ mod tests {
             test_per_grasp: 2,
             ..LfdConfig::default()
         };
-        let r = run(&cfg, 2).unwrap();
         let dir = tempfile::tempdir().unwrap();
+        let (r, pictures) = run_pictured(&cfg, 2, dir.path()).unwrap();
         let mut report = Report::new("t");
-        section(&mut report, &r, dir.path()).unwrap();
+        section(&mut report, &r, &pictures, dir.path()).unwrap();
+        let html = report.to_html(dir.path()).unwrap();
+        match &pictures {
+            Pictures::Drawn(series) => {
+                let shots = &series[0].shots;
+                // One mapped posture a scheme and power grasp.
+                let rows = r.simulation.as_ref().unwrap().rows.len();
+                assert_eq!(shots.len(), rows / 2);
+                for shot in shots {
+                    let name = shot.image.file_name().unwrap().to_string_lossy();
+                    assert!(shot.image.is_file() && html.contains(&*name), "{name}");
+                    assert!(shot.tactile.is_some());
+                }
+            }
+            Pictures::Missing { reason } => {
+                assert!(
+                    html.contains("No pictures of the mapped postures"),
+                    "{reason}"
+                );
+            }
+        }
         let s = &report.sections()[0];
         let titles: Vec<&str> = s.tables().map(|t| t.title()).collect();
         assert!(

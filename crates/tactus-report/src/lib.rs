@@ -13,6 +13,7 @@ pub mod error;
 pub mod faults;
 mod html;
 pub mod lfd;
+pub mod pictures;
 pub mod plot;
 pub mod reflex;
 pub mod stability;

@@ -1,6 +1,9 @@
 //! Paper 000's results for reading: Table I (in-hand and manipulation success per tool, with
 //! Wilson intervals, the paper's rates beside), the terms that survived selection and the state
 //! accuracy, for the faithful model and each variant run on the same trials.
+use std::path::Path;
+
+use tactus_experiments::pictures::{Pictures, Series};
 use tactus_experiments::reflex::{ReflexResult, ToolResult, VariantResult};
 
 use crate::error::ReportError;
@@ -98,7 +101,14 @@ pub fn totals_table(r: &ReflexResult) -> Result<Table, ReportError> {
 }
 
 /// Paper 000's section of the demo report.
-pub fn section(report: &mut Report, r: &ReflexResult) -> Result<(), ReportError> {
+/// `pictures` are one servo trial's steps (`tactus_experiments::reflex::demo_pictures`), their
+/// heat maps written into `out`.
+pub fn section(
+    report: &mut Report,
+    r: &ReflexResult,
+    pictures: &Pictures<Series>,
+    out: &Path,
+) -> Result<(), ReportError> {
     let s = report.section("Paper 000: the grasp reflex (one-shot tactile servoing on tools)");
     s.paragraph(format!(
         "An Ability-like hand takes a tool from a holster on the robot's hip, reads its joints, \
@@ -154,5 +164,10 @@ pub fn section(report: &mut Report, r: &ReflexResult) -> Result<(), ReportError>
             v,
         )?);
     }
-    Ok(())
+    s.paragraph(
+        "One servo trial of the faithful model drawn again step by step (its guess and noise are \
+         seeded): each grasp as the model read it, with the state it inferred and the move it \
+         made, beside the fingertip pressure sensors' counts of that reading.",
+    );
+    crate::pictures::series(s, pictures, "the reflex's steps", out)
 }

@@ -9,7 +9,7 @@ use tactus_sim::collect::Protocol;
 
 use crate::error::ReportError;
 use crate::html::Report;
-use crate::plot::{Chart, HeatmapGrid, HeatmapPanel, render};
+use crate::plot::{Chart, HeatmapGrid, render};
 use crate::table::{Cell, Table};
 
 /// The table of a dataset's mix: trials and verdicts per object and configuration.
@@ -44,24 +44,12 @@ pub fn mix_table(title: &str, s: &Summary) -> Result<Table, ReportError> {
 
 /// The tactile frame of a picture as heat maps, one panel per pad, on the sensors' counts.
 pub fn tactile_grid(p: &GraspPicture) -> HeatmapGrid {
-    HeatmapGrid {
-        title: format!("{} trial {}: the pads' counts", p.object, p.trial.index),
-        value_label: "counts".into(),
-        value_range: None,
-        columns: Some(3),
-        panels: p
-            .tactile
-            .arrays
-            .iter()
-            .zip(&p.pads)
-            .map(|(a, name)| HeatmapPanel {
-                title: name.clone(),
-                rows: a.length(),
-                cols: a.width(),
-                values: a.cells().to_vec(),
-            })
-            .collect(),
-    }
+    crate::pictures::tactile_grid(
+        format!("{} trial {}: the pads' counts", p.object, p.trial.index),
+        &p.tactile,
+        &p.pads,
+        "counts",
+    )
 }
 
 /// The world's section of the demo report; pictures and heat maps are written into `out`.
@@ -109,13 +97,7 @@ pub fn section(report: &mut Report, r: &WorldResults, out: &Path) -> Result<(), 
                 );
             }
         }
-        Pictures::Missing { reason } => {
-            s.paragraph(format!(
-                "No pictures of the grasps: MuJoCo's offscreen renderer could not start here \
-                 ({reason}). It needs an OpenGL context through EGL; on a machine without a GPU, \
-                 Mesa's EGL driver (Debian: libegl-mesa0) provides a software one."
-            ));
-        }
+        Pictures::Missing { reason } => crate::pictures::missing(s, "the grasps", reason),
     }
     Ok(())
 }

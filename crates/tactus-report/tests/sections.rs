@@ -126,9 +126,31 @@ fn the_control_section_shows_and_writes_the_trials_numbers() {
     let trials = tactus_experiments::control::trials_for(Budget::Reduced);
     assert_eq!(r.results.len(), 2 * 4 * trials);
     let mut report = Report::new("control demo");
-    tactus_report::control::section(&mut report, &r, dir.path()).unwrap();
+    let pictures = tactus_experiments::control::demo_pictures(&ctx, &r).unwrap();
+    tactus_report::control::section(&mut report, &r, &pictures, dir.path()).unwrap();
     let html = std::fs::read_to_string(report.write(dir.path()).unwrap()).unwrap();
     assert!(html.contains("Paper 003"));
+    // The stages drawn are linked, each beside its heat maps.
+    for series in pictures.drawn() {
+        assert!(series.reproduced, "{}", series.title);
+        assert!(!series.shots.is_empty());
+        for shot in &series.shots {
+            let name = shot
+                .image
+                .file_name()
+                .unwrap()
+                .to_string_lossy()
+                .into_owned();
+            assert!(shot.image.is_file() && html.contains(&name), "{name}");
+            let stem = shot
+                .image
+                .file_stem()
+                .unwrap()
+                .to_string_lossy()
+                .into_owned();
+            assert!(html.contains(&format!("tactile_{stem}.svg")), "{stem}");
+        }
+    }
     for f in [
         "control_a.mcap",
         "control_b.mcap",
@@ -337,7 +359,10 @@ fn the_reflex_section_shows_table_i_beside_the_papers_figures() {
     };
     let dir = tempfile::tempdir().unwrap();
     let mut report = Report::new("reflex");
-    tactus_report::reflex::section(&mut report, &r).unwrap();
+    let pictures = tactus_experiments::pictures::Pictures::Missing {
+        reason: "no display".into(),
+    };
+    tactus_report::reflex::section(&mut report, &r, &pictures, dir.path()).unwrap();
     // The totals and one Table I per model.
     assert_eq!(report.sections()[0].tables().count(), 3);
     report.write(dir.path()).unwrap();
@@ -346,6 +371,12 @@ fn the_reflex_section_shows_table_i_beside_the_papers_figures() {
     // The headline: paper 73%, faithful 35%, the best variant (pressure) 41%.
     assert!(summary.contains(">73%<") && summary.contains(">35%<") && summary.contains(">41%<"));
     assert!(summary.contains("improved: pressure"), "{summary}");
+    // Without a renderer the section says why it has no pictures.
+    assert!(
+        html.contains("No pictures of the reflex&#39;s steps")
+            || html.contains("No pictures of the reflex's steps")
+    );
+    assert!(html.contains("(no display)"));
     let v = json(
         &dir.path()
             .join(Report::results_file(report.sections()[0].heading())),

@@ -259,6 +259,12 @@ impl PostureRig {
         &self.sim
     }
 
+    /// The simulated hand, to read or draw its state after the last posture (the next posture
+    /// starts from a reset, so what is done here does not reach it).
+    pub fn sim_mut(&mut self) -> &mut SimHand {
+        &mut self.sim
+    }
+
     /// Opens the hand (every motor at 0, clamped to its range), lets a free object settle on
     /// the palm, then moves every motor towards `targets` (rad, one per motor, clamped to the
     /// motors' ranges) at its speed limit and holds there for [`PostureParams::hold_s`] after

@@ -12,6 +12,7 @@
 pub mod config;
 pub mod faults;
 pub mod metrics;
+pub mod pictures;
 pub mod recordings;
 pub mod trajectory;
 pub mod trial;
@@ -293,6 +294,29 @@ pub fn demo(ctx: &DemoContext) -> Result<ControlResults, ExperimentError> {
         summaries,
         recordings,
     })
+}
+
+/// The object and controller whose trial the demo draws stage by stage: the crisps can, the
+/// object the improved controller places.
+pub const PICTURED: (&str, ControllerKind) = ("pringles_can", ControllerKind::Improved);
+
+/// The demo's pictures: one trial of [`PICTURED`] drawn stage by stage
+/// ([`pictures::stage_pictures`]) into the demo's directory.
+pub fn demo_pictures(
+    ctx: &DemoContext,
+    r: &ControlResults,
+) -> Result<crate::pictures::Pictures<crate::pictures::Series>, ExperimentError> {
+    let (object, kind) = PICTURED;
+    let Some(trial) = pictures::choose(&r.results, object, kind.name()) else {
+        return Ok(crate::pictures::Pictures::Drawn(Vec::new()));
+    };
+    pictures::stage_pictures(
+        ctx.catalog,
+        &r.cfg,
+        trial,
+        &kind.config(r.cfg.sensor_rate_hz),
+        &ctx.out,
+    )
 }
 
 #[cfg(test)]

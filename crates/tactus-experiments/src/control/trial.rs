@@ -16,7 +16,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 use serde::{Deserialize, Serialize};
-use tactus_core::{HandCommand, HandReading, Pose};
+use tactus_core::{HandCommand, HandReading, Pose, TactileFrame};
 use tactus_grasp::controller::{
     Cause, Controller, ControllerConfig, Event, EventKind, FaultClass, GripLaw, Phase, SafeResponse,
 };
@@ -352,11 +352,14 @@ struct Watch {
     released_at: Option<f64>,
     touch_down: Option<f64>,
     fault: Option<FaultReport>,
+    /// The last reading's tactile frame, kept for a watcher.
+    tactile: Option<TactileFrame>,
 }
 
 struct Observer<'a> {
     watch: &'a RefCell<Watch>,
     recorder: Option<&'a mut McapRecorder>,
+    keep_tactile: bool,
 }
 
 impl CycleObserver for Observer<'_> {
@@ -370,6 +373,12 @@ impl CycleObserver for Observer<'_> {
         {
             let mut w = self.watch.borrow_mut();
             w.phase = Some(controller.phase());
+            if self.keep_tactile {
+                match &mut w.tactile {
+                    Some(t) => t.clone_from(&reading.tactile),
+                    None => w.tactile = Some(reading.tactile.clone()),
+                }
+            }
             for e in events {
                 match e.kind {
                     EventKind::Settled => w.settled = true,
@@ -513,6 +522,33 @@ pub fn run_trial(
     run_faulty_trial(world, cfg, controller, label, setup, record, None)
 }
 
+/// What a watched trial is shown as its script enters each stage: the stage, the tactile frame
+/// the controller read last, and the simulation (to draw it; a watcher must not change it).
+pub type StageWatcher<'a> = &'a mut dyn FnMut(ScriptStage, &TactileFrame, &mut SimHand);
+
+/// [`run_trial`] (not recorded), showing `watcher` the simulation as each stage of the script
+/// begins: the first control period of each, before the next. The trial is the same as
+/// unwatched.
+pub fn run_trial_watched(
+    world: &World,
+    cfg: &PickPlaceConfig,
+    controller: &ControllerConfig,
+    label: &str,
+    setup: &TrialSetup,
+    watcher: StageWatcher,
+) -> Result<TrialMetrics, ExperimentError> {
+    run_any_trial(
+        world,
+        cfg,
+        controller,
+        label,
+        setup,
+        None,
+        None,
+        Some(watcher),
+    )
+}
+
 /// [`run_trial`] with a fault injected into the hand's readings or commands.
 pub fn run_faulty_trial(
     world: &World,
@@ -522,6 +558,22 @@ pub fn run_faulty_trial(
     setup: &TrialSetup,
     record: Option<&Path>,
     injection: Option<Injection>,
+) -> Result<TrialMetrics, ExperimentError> {
+    run_any_trial(
+        world, cfg, controller, label, setup, record, injection, None,
+    )
+}
+
+#[allow(clippy::too_many_arguments)]
+fn run_any_trial(
+    world: &World,
+    cfg: &PickPlaceConfig,
+    controller: &ControllerConfig,
+    label: &str,
+    setup: &TrialSetup,
+    record: Option<&Path>,
+    injection: Option<Injection>,
+    mut watcher: Option<StageWatcher>,
 ) -> Result<TrialMetrics, ExperimentError> {
     let spec = world.scene.spec.clone();
     let object = &world.object;
@@ -567,6 +619,7 @@ pub fn run_faulty_trial(
     let mut observer = Observer {
         watch: &watch,
         recorder: recorder.as_mut(),
+        keep_tactile: watcher.is_some(),
     };
     let mut monitor = Monitor::new(
         hand.inner(),
@@ -599,8 +652,18 @@ pub fn run_faulty_trial(
         probes: matches!(controller.variant.grip, GripLaw::LoadCoupled(_)),
         sim_error: None,
     };
+    let mut shown = None;
     let report = runner.run_lockstep(&mut hand, &mut observer, cfg.max_cycles(), |h, dt| {
         script.advance(h, dt, &watch, &mut monitor);
+        if let Some(w) = watcher.as_mut() {
+            let stage = script.stage_label(h.inner().time());
+            if shown != Some(stage)
+                && let Some(tactile) = &watch.borrow().tactile
+            {
+                shown = Some(stage);
+                w(stage, tactile, h.inner_mut());
+            }
+        }
         Ok(())
     })?;
     let sim = hand.inner();

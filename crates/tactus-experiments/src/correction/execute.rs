@@ -3,6 +3,7 @@
 use std::collections::BTreeMap;
 use std::sync::Arc;
 
+use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use tactus_core::{Configuration, GraspRecord, Pose, TrialId, Verdict};
@@ -79,25 +80,35 @@ pub fn execute(
     Ok(out.into_iter().flatten().collect())
 }
 
+impl Job {
+    /// The trial that executes the job on `object` (the job's object), its stream fresh.
+    pub fn spec(
+        &self,
+        object: &tactus_sim::ObjectSpec,
+    ) -> Result<(TrialSpec, ChaCha8Rng), ExperimentError> {
+        let seed_index = self.seed_grasp as usize;
+        let seed = object.seeds.get(seed_index).ok_or_else(|| {
+            ExperimentError::Params(format!("{} has no seed grasp {seed_index}", object.name))
+        })?;
+        let spec = TrialSpec {
+            id: self.id,
+            seed_grasp: self.seed_grasp,
+            fingers: seed.fingers,
+            seed_index,
+            configuration: self.configuration,
+            palm_in_object: self.pose,
+        };
+        Ok((spec, self.id.rng()))
+    }
+}
+
 fn run_one(
     sim: &mut SimHand,
     object: &tactus_sim::ObjectSpec,
     job: &Job,
     trial: &TrialConfig,
 ) -> Result<Executed, ExperimentError> {
-    let seed_index = job.seed_grasp as usize;
-    let seed = object.seeds.get(seed_index).ok_or_else(|| {
-        ExperimentError::Params(format!("{} has no seed grasp {seed_index}", object.name))
-    })?;
-    let spec = TrialSpec {
-        id: job.id,
-        seed_grasp: job.seed_grasp,
-        fingers: seed.fingers,
-        seed_index,
-        configuration: job.configuration,
-        palm_in_object: job.pose,
-    };
-    let mut rng = job.id.rng();
+    let (spec, mut rng) = job.spec(object)?;
     match run_trial(sim, &spec, trial, &mut rng) {
         Ok(rec) => Ok(Executed {
             verdict: Some(rec.outcome.verdict),

@@ -8,6 +8,7 @@
 //! fails.
 pub mod execute;
 pub mod metrics;
+pub mod pictures;
 
 use std::time::Instant;
 
@@ -432,16 +433,12 @@ pub fn run(
 
     // Every method's correction of case k runs in trial k's stream.
     let t2 = Instant::now();
-    let trial_seed = sub_seed(seed, "correction trials");
     let job = |k: usize, c: &Correction| Job {
         object: cases[k].grasp.object.clone(),
         configuration: cases[k].grasp.configuration,
         seed_grasp: cases[k].grasp.seed_grasp,
         pose: c.pose,
-        id: TrialId {
-            seed: trial_seed,
-            index: k as u64,
-        },
+        id: case_trial(seed, k),
     };
     let first_methods = [
         Method::Mrd,
@@ -675,6 +672,15 @@ pub fn run(
     Ok((results, model))
 }
 
+/// The trial stream in which every method's first correction of case `k` runs (the known
+/// cases first, then the novel ones, in the results' order) in the run seeded by `seed`.
+pub fn case_trial(seed: u64, k: usize) -> TrialId {
+    TrialId {
+        seed: sub_seed(seed, "correction trials"),
+        index: k as u64,
+    }
+}
+
 fn pick(p: &Proposal, m: Method) -> &Correction {
     match m {
         Method::Gp => &p.gp,
@@ -746,6 +752,30 @@ pub fn demo_with(
     model.save(&ctx.path("correction_model.json"))?;
     write_json(&ctx.path("correction.json"), &results)?;
     Ok(results)
+}
+
+/// The demo's pictures: the first failed grasp the MRD corrected, beside its correction
+/// ([`pictures::case_pictures`]), drawn into the demo's directory from the paper 002 dataset.
+pub fn demo_pictures(
+    ctx: &DemoContext,
+    r: &CorrectionResults,
+) -> Result<crate::pictures::Pictures<crate::pictures::Series>, ExperimentError> {
+    let Some(case) = pictures::choose(r) else {
+        return Ok(crate::pictures::Pictures::Drawn(Vec::new()));
+    };
+    let mut list = counts(&PAPER_002_TRAINING);
+    list.extend(counts(&PAPER_002_NOVEL));
+    let params = ctx.params("sdh", tactus_sim::collect::Protocol::Explore);
+    let (data, _) = ctx.dataset(FILE_002, &params, &list)?;
+    pictures::case_pictures(
+        ctx.catalog,
+        &data.meta.hand,
+        &params.trial,
+        &data.records,
+        r,
+        case,
+        &ctx.out,
+    )
 }
 
 /// Writes results as pretty JSON, atomically.

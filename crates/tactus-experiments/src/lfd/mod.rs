@@ -8,6 +8,7 @@ pub mod config;
 pub mod generate;
 pub mod human;
 pub mod mapping;
+pub mod pictures;
 pub mod simulate;
 
 use std::path::Path;
@@ -358,11 +359,26 @@ fn frame_decisions(
 
 /// The whole experiment on demonstrations made with `seed`.
 pub fn run(cfg: &LfdConfig, seed: u64) -> Result<LfdResult, ExperimentError> {
+    run_watched(cfg, seed, &mut |_| {})
+}
+
+/// [`run`], showing `watch` every posture of the simulation as it ends (for pictures).
+pub fn run_watched(
+    cfg: &LfdConfig,
+    seed: u64,
+    watch: &mut dyn FnMut(simulate::PostureRun),
+) -> Result<LfdResult, ExperimentError> {
     cfg.validate()?;
     let train_demos = generate::demonstrations(cfg, seed, Set::Train, cfg.train_per_grasp);
     let test_demos = generate::demonstrations(cfg, seed, Set::Test, cfg.test_per_grasp);
     let (mut r, t) = evaluate_with_nets(cfg, seed, &train_demos, &test_demos)?;
-    r.simulation = Some(simulate::run(cfg, seed, &t.nets, t.calibration)?);
+    r.simulation = Some(simulate::run_watched(
+        cfg,
+        seed,
+        &t.nets,
+        t.calibration,
+        watch,
+    )?);
     Ok(r)
 }
 
@@ -518,15 +534,24 @@ pub fn write(result: &LfdResult, dir: &Path) -> Result<(), ExperimentError> {
 }
 
 /// Paper 004's part of the demo: the experiment with the default configuration, written as
-/// `lfd.json` into the demo's directory.
-pub fn demo(ctx: &crate::demo::DemoContext) -> Result<LfdResult, ExperimentError> {
+/// `lfd.json` into the demo's directory, and pictures of the mapped postures drawn there
+/// ([`pictures::run_pictured`]).
+pub fn demo(
+    ctx: &crate::demo::DemoContext,
+) -> Result<
+    (
+        LfdResult,
+        crate::pictures::Pictures<crate::pictures::Series>,
+    ),
+    ExperimentError,
+> {
     ctx.progress
         .start("paper 004: grasps from human demonstration", 1);
-    let r = run(&LfdConfig::default(), ctx.seed);
+    let r = pictures::run_pictured(&LfdConfig::default(), ctx.seed, &ctx.out);
     ctx.progress.finish();
-    let r = r?;
+    let (r, pictures) = r?;
     write(&r, &ctx.out)?;
-    Ok(r)
+    Ok((r, pictures))
 }
 
 #[cfg(test)]

@@ -19,7 +19,7 @@ use tactus_grasp::demonstration::Grasp;
 use tactus_grasp::demonstration::features::feature_series;
 use tactus_learn::mlp::MlpModel;
 use tactus_sim::posture::{Cylinder, Execution, PostureOutcome, PostureParams, PostureRig};
-use tactus_sim::{BuiltinHand, HandModel};
+use tactus_sim::{BuiltinHand, HandModel, SimHand};
 
 use super::config::LfdConfig;
 use super::generate::{self, Set};
@@ -305,6 +305,33 @@ pub fn run(
     nets: &[(Teacher, MlpModel)],
     calibration: Option<ContactCalibration>,
 ) -> Result<SimulationResult, ExperimentError> {
+    run_watched(cfg, seed, nets, calibration, &mut |_| {})
+}
+
+/// One posture of the check, just run: for pictures.
+pub struct PostureRun<'a> {
+    pub teacher: &'a Teacher,
+    pub source: Source,
+    pub grasp: Grasp,
+    /// The test demonstration's index.
+    pub index: usize,
+    /// The posture driven (degrees, in the scheme's joint order) and what it did.
+    pub posture: &'a [f64],
+    /// The hand's fingers, in the order of the outcome's.
+    pub fingers: &'a [String],
+    pub outcome: &'a PostureOutcome,
+    /// The hand as the posture left it (to read or draw; the next posture starts from a reset).
+    pub sim: &'a mut SimHand,
+}
+
+/// [`run`], showing `watch` every posture as it ends. The check is the same as unwatched.
+pub fn run_watched(
+    cfg: &LfdConfig,
+    seed: u64,
+    nets: &[(Teacher, MlpModel)],
+    calibration: Option<ContactCalibration>,
+    watch: &mut dyn FnMut(PostureRun),
+) -> Result<SimulationResult, ExperimentError> {
     let sc = &cfg.simulation;
     let mut rows = Vec::new();
     let mut gaps = Vec::new();
@@ -343,9 +370,20 @@ pub fn run(
                     Source::Teacher => &taught,
                 };
                 let mut outcomes = Vec::with_capacity(set.len());
-                for p in set {
+                for (index, p) in set.iter().enumerate() {
                     let q: Vec<f64> = p.iter().map(|d| d.to_radians()).collect();
-                    outcomes.push(rig.run_with(&q, sc.execution)?);
+                    let outcome = rig.run_with(&q, sc.execution)?;
+                    watch(PostureRun {
+                        teacher,
+                        source,
+                        grasp,
+                        index,
+                        posture: p,
+                        fingers: &fingers,
+                        outcome: &outcome,
+                        sim: rig.sim_mut(),
+                    });
+                    outcomes.push(outcome);
                     runs += 1;
                 }
                 rows.push(summarise(

@@ -3,6 +3,7 @@
 //! variants beyond the paper (rotational states, training on several tools, pressure terms) on
 //! the same trials.
 pub mod config;
+pub mod pictures;
 pub mod trial;
 
 use std::collections::BTreeMap;
@@ -502,4 +503,40 @@ pub fn demo(ctx: &crate::demo::DemoContext) -> Result<ReflexRun, ExperimentError
     let run = run?;
     write(&run, &ctx.out)?;
     Ok(run)
+}
+
+/// The demo's pictures: of the faithful model's trials, the first of the first tool (in the
+/// configuration's order) that the reflex moved in and called secure, drawn step by step
+/// ([`pictures::step_pictures`]) into the demo's directory.
+pub fn demo_pictures(
+    ctx: &crate::demo::DemoContext,
+    run: &ReflexRun,
+) -> Result<crate::pictures::Pictures<crate::pictures::Series>, ExperimentError> {
+    let cfg = ReflexConfig::default();
+    let (Some(model), Some(records)) = (
+        run.models.get(&Variant::Faithful),
+        run.records.get(&Variant::Faithful),
+    ) else {
+        return Ok(crate::pictures::Pictures::Drawn(Vec::new()));
+    };
+    let of = |tool: &str| -> Vec<TrialRecord> {
+        records.iter().filter(|r| r.tool == tool).cloned().collect()
+    };
+    let chosen = cfg
+        .tools
+        .iter()
+        .filter_map(|t| pictures::choose(&of(t)).cloned())
+        .find(|r| r.moves > 0 && r.outcome == trial::Outcome::Secure)
+        .or_else(|| {
+            cfg.tools
+                .first()
+                .and_then(|t| pictures::choose(&of(t)).cloned())
+        });
+    let Some(chosen) = chosen else {
+        return Ok(crate::pictures::Pictures::Drawn(Vec::new()));
+    };
+    let hand = HandModel::resolve("ability")?;
+    let tool = ctx.catalog.get(&chosen.tool)?.clone();
+    let world = HolsterWorld::new(hand, tool, WorldOptions::default(), &cfg.holster)?;
+    pictures::step_pictures(&world, &cfg, model, ctx.seed, &chosen, &ctx.out)
 }

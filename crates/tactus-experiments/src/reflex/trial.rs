@@ -255,6 +255,29 @@ pub fn servo_trial(
     run_seed: u64,
     trial: usize,
 ) -> Result<TrialRecord, ExperimentError> {
+    servo_trial_watched(
+        world,
+        cfg,
+        model,
+        reference,
+        run_seed,
+        trial,
+        &mut |_, _, _| {},
+    )
+}
+
+/// [`servo_trial`], showing `watch` each decision as it is made: the step recorded, the
+/// reading it was made from and the simulation (to draw the grasp; a watcher must not change
+/// it). The trial is the same as unwatched.
+pub fn servo_trial_watched(
+    world: &HolsterWorld,
+    cfg: &ReflexConfig,
+    model: &ReflexModel,
+    reference: &[f64],
+    run_seed: u64,
+    trial: usize,
+    watch: &mut dyn FnMut(&Step, &HandReading, &mut SimHand),
+) -> Result<TrialRecord, ExperimentError> {
     let tool = world
         .scene
         .object()
@@ -303,6 +326,9 @@ pub fn servo_trial(
             secure,
             action,
         });
+        if let Some(step) = steps.last() {
+            watch(step, &reading, &mut sim);
+        }
         if secure {
             outcome = Outcome::Secure;
             break;
