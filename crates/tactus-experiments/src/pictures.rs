@@ -22,9 +22,21 @@ use crate::error::ExperimentError;
 pub const WIDTH: usize = 480;
 pub const HEIGHT: usize = 360;
 
-/// How far the camera stands from what it frames (m): the SDH with an object of the catalog
-/// whole in view.
-pub const DISTANCE: f64 = 0.75;
+/// Where the camera stands, relative to the middle of the palm and the object: distance (m),
+/// azimuth and elevation (degrees, MuJoCo's free camera).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Framing {
+    pub distance: f64,
+    pub azimuth_deg: f64,
+    pub elevation_deg: f64,
+}
+
+/// The SDH with an object of the catalog whole in view, slightly from above.
+pub const THREE_QUARTER: Framing = Framing {
+    distance: 0.75,
+    azimuth_deg: 135.0,
+    elevation_deg: -25.0,
+};
 
 /// One grasp of a dataset, drawn.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -120,11 +132,11 @@ impl Studio {
         self.missing.is_none() && self.camera.is_some()
     }
 
-    /// Draws `sim` as it is now into the PNG `path`, looking from `distance` at the middle of
-    /// the palm and the object (the palm alone in a scene without an object). Returns whether
-    /// it drew; a failure to draw is kept as the reason, never raised (the rendering is for a
-    /// reader, the run goes on).
-    pub fn shoot(&mut self, sim: &mut SimHand, distance: f64, path: &Path) -> bool {
+    /// Draws `sim` as it is now into the PNG `path`, framing the middle of the palm and the
+    /// object (the palm alone in a scene without an object). Returns whether it drew; a
+    /// failure to draw is kept as the reason, never raised (the rendering is for a reader, the
+    /// run goes on).
+    pub fn shoot(&mut self, sim: &mut SimHand, framing: Framing, path: &Path) -> bool {
         let Some(camera) = self.camera.as_mut().filter(|_| self.missing.is_none()) else {
             return false;
         };
@@ -133,7 +145,13 @@ impl Studio {
             Ok(o) => (palm + o.position()) / 2.0,
             Err(_) => palm,
         };
-        match camera.snapshot(sim, View::three_quarter([at.x, at.y, at.z], distance), path) {
+        let view = View {
+            lookat: [at.x, at.y, at.z],
+            distance: framing.distance,
+            azimuth_deg: framing.azimuth_deg,
+            elevation_deg: framing.elevation_deg,
+        };
+        match camera.snapshot(sim, view, path) {
             Ok(()) => true,
             Err(e) => {
                 self.missing = Some(e.to_string());
@@ -164,7 +182,7 @@ pub fn rerun_drawn(
     let mut drawn = Vec::new();
     let record = run_trial_observed(sim, &spec, config, &mut rng, &mut |p, s| {
         if let Some((_, path)) = phases.iter().find(|(q, _)| *q == p)
-            && studio.shoot(s, DISTANCE, path)
+            && studio.shoot(s, THREE_QUARTER, path)
         {
             drawn.push(p);
         }

@@ -142,7 +142,14 @@ fn drawn_reruns_reproduce_the_recorded_grasps() {
         pose,
         id: tactus_core::TrialId { seed: 77, index: 3 },
     };
-    let executed = execute(&catalog, "sdh", &params.trial, &[job.clone()], &Silent).unwrap();
+    let executed = execute(
+        &catalog,
+        "sdh",
+        &params.trial,
+        std::slice::from_ref(&job),
+        &Silent,
+    )
+    .unwrap();
     let mut sim = SimHand::new(scene);
     let (drawn_rec, _) = rerun_drawn(
         &mut studio,

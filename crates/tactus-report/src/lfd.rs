@@ -432,9 +432,16 @@ mod tests {
         match &pictures {
             Pictures::Drawn(series) => {
                 let shots = &series[0].shots;
-                // One mapped posture a scheme and power grasp.
-                let rows = r.simulation.as_ref().unwrap().rows.len();
-                assert_eq!(shots.len(), rows / 2);
+                // One mapped posture a hand and power grasp.
+                let sim = r.simulation.as_ref().unwrap();
+                let mut pairs: Vec<(&str, _)> = sim
+                    .rows
+                    .iter()
+                    .map(|row| (row.hand.as_str(), row.grasp))
+                    .collect();
+                pairs.sort();
+                pairs.dedup();
+                assert_eq!(shots.len(), pairs.len());
                 for shot in shots {
                     let name = shot.image.file_name().unwrap().to_string_lossy();
                     assert!(shot.image.is_file() && html.contains(&*name), "{name}");

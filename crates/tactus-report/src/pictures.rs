@@ -74,7 +74,7 @@ pub fn series(
             let chart = match &shot.tactile {
                 Some(frame) => Some(render(
                     &Chart::from(tactile_grid(
-                        format!("{}: the pads' {}", shot_stem(shot), shot.unit),
+                        format!("{}: the pads' {}", moment(shot), shot.unit),
                         frame,
                         &shot.pads,
                         &shot.unit,
@@ -96,6 +96,12 @@ pub fn series(
         }
     }
     Ok(())
+}
+
+/// What the shot is, short (its label up to the first colon): the heat maps' title, kept
+/// short so that the maps fit beside the picture.
+fn moment(shot: &Shot) -> &str {
+    shot.label.split(':').next().unwrap_or_default()
 }
 
 /// The shot's file name without its extension (names its heat maps).

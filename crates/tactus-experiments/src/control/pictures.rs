@@ -9,7 +9,7 @@ use tactus_sim::Catalog;
 use super::trial::{ScriptStage, TrialMetrics, run_trial_watched};
 use super::{PickPlaceConfig, world};
 use crate::error::ExperimentError;
-use crate::pictures::{DISTANCE, Pictures, Series, Shot, Studio, pad_names};
+use crate::pictures::{Pictures, Series, Shot, Studio, THREE_QUARTER, pad_names};
 
 /// The stages drawn, and what each first moment shows.
 pub const STAGES: [(ScriptStage, &str); 6] = [
@@ -85,7 +85,7 @@ pub fn stage_pictures(
                 return;
             };
             let image = out.join(format!("pick_place_{}_{}.png", trial.object, stage.name()));
-            if studio.shoot(sim, DISTANCE, &image) {
+            if studio.shoot(sim, THREE_QUARTER, &image) {
                 shots.push(Shot {
                     image,
                     label: format!("{}: {label}", stage.name()),

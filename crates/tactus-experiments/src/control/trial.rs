@@ -537,16 +537,11 @@ pub fn run_trial_watched(
     setup: &TrialSetup,
     watcher: StageWatcher,
 ) -> Result<TrialMetrics, ExperimentError> {
-    run_any_trial(
-        world,
-        cfg,
-        controller,
-        label,
-        setup,
-        None,
-        None,
-        Some(watcher),
-    )
+    let extras = Extras {
+        watcher: Some(watcher),
+        ..Extras::default()
+    };
+    run_any_trial(world, cfg, controller, label, setup, extras)
 }
 
 /// [`run_trial`] with a fault injected into the hand's readings or commands.
@@ -559,22 +554,36 @@ pub fn run_faulty_trial(
     record: Option<&Path>,
     injection: Option<Injection>,
 ) -> Result<TrialMetrics, ExperimentError> {
-    run_any_trial(
-        world, cfg, controller, label, setup, record, injection, None,
-    )
+    let extras = Extras {
+        record,
+        injection,
+        watcher: None,
+    };
+    run_any_trial(world, cfg, controller, label, setup, extras)
 }
 
-#[allow(clippy::too_many_arguments)]
+/// What a trial may do beyond the plain run: record its cycles, inject a fault, show a watcher
+/// its stages.
+#[derive(Default)]
+struct Extras<'a, 'w> {
+    record: Option<&'a Path>,
+    injection: Option<Injection>,
+    watcher: Option<StageWatcher<'w>>,
+}
+
 fn run_any_trial(
     world: &World,
     cfg: &PickPlaceConfig,
     controller: &ControllerConfig,
     label: &str,
     setup: &TrialSetup,
-    record: Option<&Path>,
-    injection: Option<Injection>,
-    mut watcher: Option<StageWatcher>,
+    extras: Extras,
 ) -> Result<TrialMetrics, ExperimentError> {
+    let Extras {
+        record,
+        injection,
+        mut watcher,
+    } = extras;
     let spec = world.scene.spec.clone();
     let object = &world.object;
     let fail = |reason: String, final_phase| {

@@ -8,13 +8,19 @@ use tactus_core::{Hand, HandReading};
 use super::simulate::{PostureRun, Source, hand_of};
 use super::{LfdConfig, LfdResult};
 use crate::error::ExperimentError;
-use crate::pictures::{Pictures, Series, Shot, Studio, pad_names};
+use crate::pictures::{Framing, Pictures, Series, Shot, Studio, pad_names};
 
-/// How far the camera stands from the palm (m): the hands and the cylinder on the palm whole.
-pub const DISTANCE: f64 = 0.5;
+/// Where the camera stands (see [`Framing`]): the hand and the cylinder on its palm whole, from
+/// high enough above that the fingers closing over the cylinder show.
+pub const FRAMING: Framing = Framing {
+    distance: 0.5,
+    azimuth_deg: 315.0,
+    elevation_deg: -50.0,
+};
 
 /// The experiment of [`super::run`] with `cfg` and `seed`, drawing the first mapped posture of
-/// each scheme and power grasp into `out/lfd_<scheme>_<grasp>.png`.
+/// each power grasp on each hand (under the first scheme that drives it) into
+/// `out/lfd_<scheme>_<grasp>.png`.
 pub fn run_pictured(
     cfg: &LfdConfig,
     seed: u64,
@@ -22,6 +28,7 @@ pub fn run_pictured(
 ) -> Result<(LfdResult, Pictures<Series>), ExperimentError> {
     let mut studio = Studio::new();
     let mut loaded: Option<(&'static str, &'static str)> = None;
+    let mut drawn: Vec<(&'static str, &'static str)> = Vec::new();
     let mut shots = Vec::new();
     let mut failure = None;
     let result = super::run_watched(cfg, seed, &mut |run: PostureRun| {
@@ -29,6 +36,11 @@ pub fn run_pictured(
             return;
         }
         let hand = hand_of(run.teacher.scheme).name();
+        // The first scheme of each hand: a handful of pictures, each hand's grasps.
+        if drawn.contains(&(hand, run.grasp.name())) {
+            return;
+        }
+        drawn.push((hand, run.grasp.name()));
         if loaded != Some((hand, run.grasp.name())) {
             loaded = Some((hand, run.grasp.name()));
             if let Err(e) = studio.load(run.sim.scene()) {
@@ -43,7 +55,7 @@ pub fn run_pictured(
         let image = out.join(format!("lfd_{scheme}_{}.png", run.grasp.name()));
         let mut reading = HandReading::for_spec(run.sim.spec());
         let tactile = run.sim.read(&mut reading).ok().map(|()| reading.tactile);
-        if studio.shoot(run.sim, DISTANCE, &image) {
+        if studio.shoot(run.sim, FRAMING, &image) {
             let fingers = run.fingers;
             let on: Vec<&str> = fingers
                 .iter()
@@ -54,10 +66,10 @@ pub fn run_pictured(
             shots.push(Shot {
                 image,
                 label: format!(
-                    "{scheme} on the {} hand, {} ({}): posture {} degrees; {} of {} fingers on \
-                     the object ({}){}",
-                    hand,
+                    "{scheme}, {}: on the {} hand ({} stand-in), posture {} degrees; {} of {} \
+                     fingers on the object ({}){}",
                     run.grasp.name(),
+                    hand,
                     run.grasp.object(),
                     run.posture
                         .iter()

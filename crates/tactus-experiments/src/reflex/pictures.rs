@@ -9,11 +9,15 @@ use tactus_sim::holster::HolsterWorld;
 use super::config::ReflexConfig;
 use super::trial::{Outcome, TrialRecord, reference_configuration, servo_trial_watched};
 use crate::error::ExperimentError;
-use crate::pictures::{Pictures, Series, Shot, Studio, pad_names};
+use crate::pictures::{Framing, Pictures, Series, Shot, Studio, pad_names};
 
-/// How far the camera stands from the hand and the tool (m): the Ability hand is smaller than
-/// the SDH, and the tool's handle is what the reflex is about.
-pub const DISTANCE: f64 = 0.55;
+/// Where the camera stands (see [`Framing`]): close (the Ability hand is smaller than the
+/// SDH), on the side of the hand's fingertips and thumb, where the grip on the handle shows.
+pub const FRAMING: Framing = Framing {
+    distance: 0.55,
+    azimuth_deg: 315.0,
+    elevation_deg: -20.0,
+};
 
 /// The trial drawn: of `records` (one tool's, in trial order), the first the reflex moved in
 /// and called secure (else the first it moved in, else the first).
@@ -65,7 +69,7 @@ pub fn step_pictures(
         &mut |step, reading, sim| {
             let k = shots.len();
             let image = out.join(format!("reflex_{}_{}_{k}.png", trial.tool, trial.trial));
-            if studio.shoot(sim, DISTANCE, &image) {
+            if studio.shoot(sim, FRAMING, &image) {
                 let p = model
                     .states
                     .iter()
