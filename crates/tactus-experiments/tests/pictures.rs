@@ -184,6 +184,7 @@ fn a_pick_and_place_trial_is_drawn_stage_by_stage() {
         controllers: &controllers,
         trials: 2,
         seed: 1,
+        shard: None,
     }
     .run(&Silent)
     .unwrap();
