@@ -117,6 +117,8 @@ const MAX_CELLS: usize = 512;
 const COLORBAR_WIDTH: f64 = 130.0;
 const PANEL_PAD: f64 = 18.0;
 const PANEL_TITLE: f64 = 26.0;
+/// Width of one character of a panel title (logical pixels, the theme's label font).
+const PANEL_TITLE_CHAR: f64 = 10.0;
 
 impl Layout<'_> {
     fn plan(&self) -> Result<Plan, ReportError> {
@@ -175,7 +177,16 @@ impl Layout<'_> {
         let tallest = self.panels.iter().map(|p| p.1).max().unwrap_or(1) as f64;
         let titled = self.panels.iter().any(|p| !p.0.is_empty());
         let title_h = if titled { PANEL_TITLE } else { 0.0 };
-        let panel_w = widest * cell + PANEL_PAD;
+        // A panel is at least as wide as its title, so narrow arrays (a ReFlex finger is one
+        // sensor wide) do not write their titles over each other.
+        let title_w = self
+            .panels
+            .iter()
+            .map(|p| p.0.chars().count())
+            .max()
+            .unwrap_or(0) as f64
+            * PANEL_TITLE_CHAR;
+        let panel_w = (widest * cell).max(title_w) + PANEL_PAD;
         let panel_h = tallest * cell + PANEL_PAD + title_h;
         let width = (columns as f64 * panel_w + COLORBAR_WIDTH + 40.0).max(360.0);
         let height = (grid_rows as f64 * panel_h + 70.0).max(240.0);
@@ -367,3 +378,33 @@ macro_rules! heatmap_figure {
 
 heatmap_figure!(Heatmap);
 heatmap_figure!(HeatmapGrid);
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn narrow_panels_are_as_wide_as_their_titles() {
+        let grid = |title: &str| HeatmapGrid {
+            title: "counts".into(),
+            value_label: "counts".into(),
+            value_range: None,
+            columns: Some(3),
+            panels: (1..=3)
+                .map(|f| HeatmapPanel::new(format!("{title}{f}"), 14, 1, vec![1.0; 14]))
+                .collect(),
+        };
+        let width = |g: &HeatmapGrid| {
+            let layout = g.layout();
+            let plan = layout.plan().unwrap();
+            layout.figure_size(plan.columns, plan.cell).0
+        };
+        // Three one-sensor-wide fingers: each panel holds its 7-character title.
+        let titled = width(&grid("finger"));
+        assert!(
+            titled >= 3.0 * (7.0 * PANEL_TITLE_CHAR + PANEL_PAD) + COLORBAR_WIDTH,
+            "{titled}"
+        );
+        assert!(titled > width(&grid("")));
+    }
+}
