@@ -16,6 +16,7 @@
 //! stream [`SimHand::set_sensor_rng`] gives), or ideal newtons for tests of the physics.
 use std::sync::Arc;
 
+use mujoco_rs::prelude::MjtWarning;
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -66,8 +67,13 @@ struct Sampler {
     valid: bool,
 }
 
-/// MuJoCo's warning index for a bad (NaN or huge) acceleration, after which it resets the state.
-const WARN_BADQACC: usize = 6;
+/// MuJoCo's warnings after which it resets the state to the model's initial one (unless
+/// autoreset is disabled): a bad (NaN or huge) position, velocity or acceleration.
+const RESETTING_WARNINGS: [(MjtWarning, &str); 3] = [
+    (MjtWarning::mjWARN_BADQPOS, "position"),
+    (MjtWarning::mjWARN_BADQVEL, "velocity"),
+    (MjtWarning::mjWARN_BADQACC, "acceleration"),
+];
 
 /// A hand simulated in a [`Scene`].
 pub struct SimHand {
@@ -501,8 +507,9 @@ impl SimHand {
         }
     }
 
-    /// An error if the physics has diverged: a non-finite state, or MuJoCo's bad-acceleration
-    /// warning (after which it silently resets the state).
+    /// An error if the physics has diverged: a non-finite state, or one of MuJoCo's
+    /// bad-position, bad-velocity and bad-acceleration warnings (after which it silently resets
+    /// the state, time included).
     pub fn check_stable(&self) -> Result<(), SimError> {
         let object = self
             .scene
@@ -517,12 +524,15 @@ impl SimHand {
         if let Some(i) = self.data.qpos().iter().position(|v| !v.is_finite()) {
             return Err(unstable(format!("qpos[{i}] is not finite")));
         }
-        let w = &self.data.warning()[WARN_BADQACC];
-        if w.number > 0 {
-            return Err(unstable(format!(
-                "MuJoCo reported a bad acceleration {} times (degree of freedom {})",
-                w.number, w.lastinfo
-            )));
+        for (warning, what) in RESETTING_WARNINGS {
+            let w = &self.data.warning()[warning as usize];
+            if w.number > 0 {
+                return Err(unstable(format!(
+                    "MuJoCo reported a bad {what} {} times (degree of freedom {}) and reset the \
+                     state",
+                    w.number, w.lastinfo
+                )));
+            }
         }
         Ok(())
     }

@@ -30,6 +30,30 @@ fn edge(
     edge_specs(5, hand, object, Vector3::y(), extent, n).unwrap()
 }
 
+/// MuJoCo resets the state without failing when the physics diverges; the hand must notice.
+#[test]
+fn a_diverged_state_that_mujoco_reset_is_reported_unstable() {
+    for which in ["velocity", "acceleration"] {
+        let (mut sim, ..) = setup("detergent_bottle");
+        sim.step_for(0.1);
+        sim.check_stable().unwrap();
+        let before = sim.data().time();
+        match which {
+            // A velocity beyond MuJoCo's limit (1e10) is caught before the step.
+            "velocity" => sim.data_mut().qvel_mut()[0] = 1e12,
+            // A force no integrator survives makes the acceleration bad.
+            _ => sim.data_mut().qfrc_applied_mut()[0] = 1e300,
+        }
+        sim.step();
+        let e = sim.check_stable().unwrap_err().to_string();
+        assert!(e.contains("reset"), "{which}: {e}");
+        assert!(
+            sim.data().time() < before,
+            "{which}: MuJoCo reset the clock too"
+        );
+    }
+}
+
 #[test]
 fn an_object_rests_on_the_table() {
     let (mut sim, _, spec, _) = setup("detergent_bottle");
