@@ -17,6 +17,7 @@ pub mod mlp;
 pub mod optimise;
 pub mod rows;
 pub mod som;
+pub mod svm;
 pub mod validate;
 
 pub use error::LearnError;
