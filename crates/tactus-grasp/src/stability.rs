@@ -17,6 +17,7 @@ use tactus_learn::klr::{FittedKlr, Klr, KlrParams, KlrWorkspace, probabilities_f
 use tactus_learn::knn::{Knn, KnnParams, MajorityClass, Weighting};
 use tactus_learn::logistic::{LogisticParams, LogisticRegression};
 use tactus_learn::rows::RowMatrix;
+use tactus_learn::svm::{PlattSvm, RbfSvmParams};
 use tactus_learn::validate::{
     BinaryMetrics, CurvePoint, CvScore, Fold, GridSearch, LearningCurveParams, ReliabilityBin,
     binary_classes, expected_calibration_error, grid_search, grid_search_with_predictions,
@@ -94,6 +95,12 @@ pub struct BaselineParams {
     pub logistic_l2: Vec<f64>,
     /// Neighbour counts of kNN on standardised features.
     pub knn_k: Vec<usize>,
+    /// Costs `C` of the RBF SVM on standardised features.
+    pub svm_c: Vec<f64>,
+    /// The RBF SVM's `gamma` in units of `1 / d` for `d` standardised features: 1 is
+    /// scikit-learn's `gamma = "scale"` on such features, a kernel width that grows with the
+    /// number of features, so one grid serves the pose (7 columns) and the tactile variants.
+    pub svm_gamma_scale: Vec<f64>,
 }
 
 impl Default for BaselineParams {
@@ -101,6 +108,10 @@ impl Default for BaselineParams {
         Self {
             logistic_l2: vec![0.01, 0.1, 1.0, 10.0, 100.0],
             knn_k: vec![1, 3, 5, 7, 9, 15],
+            // Four decades of C around LIBSVM's default 1, and gamma from a quarter to four
+            // times "scale": 12 points, each fit six SVMs (one and five for Platt's sigmoid).
+            svm_c: vec![0.1, 1.0, 10.0, 100.0],
+            svm_gamma_scale: vec![0.25, 1.0, 4.0],
         }
     }
 }
@@ -245,6 +256,19 @@ impl StabilityParams {
         if let Some(i) = self.baselines.knn_k.iter().position(|&k| k == 0) {
             let name = format!("baselines.knn_k[{i}]");
             return bad(name, "0".into(), "must be at least 1");
+        }
+        for (key, grid) in [
+            ("svm_c", &self.baselines.svm_c),
+            ("svm_gamma_scale", &self.baselines.svm_gamma_scale),
+        ] {
+            if let Some((i, v)) = grid
+                .iter()
+                .enumerate()
+                .find(|(_, v)| !(v.is_finite() && **v > 0.0))
+            {
+                let name = format!("baselines.{key}[{i}]");
+                return bad(name, v.to_string(), "must be finite and positive");
+            }
         }
         Ok(())
     }
@@ -955,6 +979,9 @@ pub struct BaselineReport {
     pub logistic: GridSearch<Baseline>,
     /// kNN on standardised features, over the k grid.
     pub knn: GridSearch<Baseline>,
+    /// RBF C-SVC (LIBSVM's, through `libsvm-rs`) on standardised features, with Platt's
+    /// probabilities, over the C x gamma grid.
+    pub svm: GridSearch<Baseline>,
 }
 
 fn with_constant(rows: &RowMatrix) -> Result<RowMatrix, GraspError> {
@@ -977,6 +1004,10 @@ pub enum Baseline {
     Logistic { l2_penalty: f64 },
     /// Uniformly weighted k nearest neighbours on standardised features.
     Knn { k: usize },
+    /// RBF C-SVC with cost `c` and `gamma = gamma_scale / d` on `d` standardised features;
+    /// `P(stable)` is Platt's sigmoid of the decision value, fitted on five seeded folds of the
+    /// training rows.
+    Svm { c: f64, gamma_scale: f64 },
 }
 
 impl fmt::Display for Baseline {
@@ -987,6 +1018,9 @@ impl fmt::Display for Baseline {
                 write!(f, "logistic regression (ridge {l2_penalty})")
             }
             Baseline::Knn { k } => write!(f, "k-nearest neighbours (k = {k})"),
+            Baseline::Svm { c, gamma_scale } => {
+                write!(f, "RBF SVM (C = {c}, gamma = {gamma_scale}/d)")
+            }
         }
     }
 }
@@ -1024,11 +1058,26 @@ impl Baseline {
                 let m = Knn::fit_binary(params, train, &y)?;
                 Ok(m.predict_positive(&test)?)
             }
+            Baseline::Svm { c, gamma_scale } => {
+                let params = RbfSvmParams {
+                    c,
+                    gamma: gamma_scale / train.n_cols().max(1) as f64,
+                    seed: SVM_CALIBRATION_SEED,
+                    tolerance: RbfSvmParams::DEFAULT_TOLERANCE,
+                };
+                let m = PlattSvm::fit_binary(&params, &train, &y)?;
+                Ok(m.predict_positive(&test)?)
+            }
         }
     }
 }
 
-/// Majority class, linear logistic regression and kNN on the data set's features, in `folds`.
+/// Seed of the RBF SVM's Platt folds: a fixed one, so that a baseline's probabilities depend
+/// only on its training rows (the folds it is scored in carry the experiment's seed).
+const SVM_CALIBRATION_SEED: u64 = 0x5eed_5f3;
+
+/// Majority class, linear logistic regression, kNN and an RBF SVM on the data set's features,
+/// in `folds`.
 pub fn baselines(
     data: &Dataset,
     folds: &[Fold],
@@ -1057,10 +1106,22 @@ pub fn baselines(
             .map(|&k| Baseline::Knn { k })
             .collect(),
     )?;
+    let b = &params.baselines;
+    let svm = search(
+        b.svm_c
+            .iter()
+            .flat_map(|&c| {
+                b.svm_gamma_scale
+                    .iter()
+                    .map(move |&gamma_scale| Baseline::Svm { c, gamma_scale })
+            })
+            .collect(),
+    )?;
     Ok(BaselineReport {
         majority,
         logistic,
         knn,
+        svm,
     })
 }
 
@@ -1357,7 +1418,9 @@ impl fmt::Display for BaselineReport {
         let (l, s) = self.logistic.best();
         row(l.to_string(), s)?;
         let (k, s) = self.knn.best();
-        row(k.to_string(), s)
+        row(k.to_string(), s)?;
+        let (v, s) = self.svm.best();
+        row(v.to_string(), s)
     }
 }
 
@@ -1476,6 +1539,38 @@ mod tests {
             ..small_params()
         };
         assert!(cross_validate(&d, &leaky).is_ok());
+    }
+
+    #[test]
+    fn rbf_svm_baseline_searches_its_grid_in_the_same_folds() {
+        let recs = records(60);
+        let p = small_params();
+        let d = Dataset::for_variant(&recs, Variant::TactilePose, &p).unwrap();
+        let folds = folds_for(&d, &p).unwrap();
+        let base = baselines(&d, &folds, &p).unwrap();
+        // 4 costs x 3 widths, scored on every grasp once.
+        assert_eq!(base.svm.points.len(), 12);
+        let (point, score) = base.svm.best();
+        assert!(matches!(point, Baseline::Svm { .. }));
+        assert_eq!(score.pooled.n, 60);
+        // The stable band |x| < 0.02 is not linear in x: the RBF kernel finds it.
+        let majority = base.majority.pooled.accuracy;
+        assert!(
+            score.pooled.accuracy > majority + 0.1,
+            "SVM {} vs majority {majority}",
+            score.pooled.accuracy
+        );
+        assert_eq!(base, baselines(&d, &folds, &p).unwrap());
+        assert!(base.to_string().contains("RBF SVM (C = "), "{base}");
+        let bad = StabilityParams {
+            baselines: BaselineParams {
+                svm_gamma_scale: vec![1.0, 0.0],
+                ..BaselineParams::default()
+            },
+            ..small_params()
+        };
+        let e = bad.validate().unwrap_err().to_string();
+        assert!(e.contains("baselines.svm_gamma_scale[1]"), "{e}");
     }
 
     #[test]

@@ -53,6 +53,7 @@ pub fn rates_table(
             "majority",
             "logistic",
             "kNN",
+            "RBF SVM",
             "KLR grid point",
         ],
     );
@@ -71,6 +72,7 @@ pub fn rates_table(
                 Cell::percent(v.baselines.majority.pooled.accuracy, 1),
                 Cell::percent(v.baselines.logistic.best().1.pooled.accuracy, 1),
                 Cell::percent(v.baselines.knn.best().1.pooled.accuracy, 1),
+                Cell::percent(v.baselines.svm.best().1.pooled.accuracy, 1),
                 Cell::text(point_text(point)),
             ])?;
         }
@@ -255,6 +257,7 @@ pub fn brier_table(title: &str, studies: &[ObjectStudy]) -> Result<Table, Report
             "KLR log loss",
             "logistic Brier",
             "kNN Brier",
+            "RBF SVM Brier",
             "majority Brier",
         ],
     );
@@ -269,6 +272,7 @@ pub fn brier_table(title: &str, studies: &[ObjectStudy]) -> Result<Table, Report
                 Cell::real(klr.pooled.log_loss, 3),
                 Cell::real(v.baselines.logistic.best().1.pooled.brier, 3),
                 Cell::real(v.baselines.knn.best().1.pooled.brier, 3),
+                Cell::real(v.baselines.svm.best().1.pooled.brier, 3),
                 Cell::real(v.baselines.majority.pooled.brier, 3),
             ])?;
         }

@@ -247,6 +247,10 @@ pub fn study(
             let (b, s) = report.knn.best();
             (*b, s)
         },
+        {
+            let (b, s) = report.svm.best();
+            (*b, s)
+        },
     ];
     for (b, score) in chosen {
         let p = b.fit_predict(&both_d, &split)?;

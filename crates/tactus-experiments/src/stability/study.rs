@@ -43,15 +43,17 @@ impl VariantStudy {
 }
 
 /// The best baseline of a report: its name and pooled accuracy (ties: logistic before kNN
-/// before the majority class).
+/// before the RBF SVM before the majority class).
 pub fn best_baseline(report: &BaselineReport) -> (String, f64) {
     let (l, ls) = report.logistic.best();
-    let (k, ks) = report.knn.best();
-    let m = report.majority.pooled.accuracy;
     let mut best = (l.to_string(), ls.pooled.accuracy);
-    if ks.pooled.accuracy > best.1 {
-        best = (k.to_string(), ks.pooled.accuracy);
+    for search in [&report.knn, &report.svm] {
+        let (b, s) = search.best();
+        if s.pooled.accuracy > best.1 {
+            best = (b.to_string(), s.pooled.accuracy);
+        }
     }
+    let m = report.majority.pooled.accuracy;
     if m > best.1 {
         best = ("majority class".to_string(), m);
     }
