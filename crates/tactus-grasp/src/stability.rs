@@ -1031,7 +1031,10 @@ impl Baseline {
     /// by object.
     pub fn fit_predict(&self, data: &Dataset, fold: &Fold) -> Result<Vec<f64>, GraspError> {
         let y = labels_at(&data.y, &fold.train);
-        if *self == Baseline::Majority {
+        // An SVM needs both classes; a training part of one class gets its frequency, as the
+        // other baselines' fits then predict.
+        let one_class = y.iter().all(|&s| s) || y.iter().all(|&s| !s);
+        if *self == Baseline::Majority || (one_class && matches!(self, Baseline::Svm { .. })) {
             let m = MajorityClass::fit_binary(&y)?;
             return Ok(vec![m.positive_probability(); fold.test.len()]);
         }

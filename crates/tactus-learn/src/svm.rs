@@ -176,7 +176,9 @@ pub struct PlattSvm {
 
 impl PlattSvm {
     /// Trains the SVM on all rows, and the sigmoid on up to five folds of them (fewer when a
-    /// class has fewer than five rows; at least two rows of each class are needed).
+    /// class has fewer than five rows). With a single row of a class no fold can hold it out and
+    /// train on it too: the sigmoid is then fitted on the training rows' own decision values,
+    /// over-confident but defined, so that a small cross-validation fold still gets a score.
     pub fn fit_binary(
         params: &RbfSvmParams,
         x: &RowMatrix,
@@ -188,13 +190,21 @@ impl PlattSvm {
             .filter(|&&l| l)
             .count()
             .min(labels.iter().filter(|&&l| !l).count());
-        let folds = stratified_k_fold(
-            &binary_classes(labels),
-            CALIBRATION_FOLDS.min(minority),
-            params.seed,
-            0,
-        )?;
-        let mut dec = vec![0.0; labels.len()];
+        let folds = if minority < 2 {
+            Vec::new()
+        } else {
+            stratified_k_fold(
+                &binary_classes(labels),
+                CALIBRATION_FOLDS.min(minority),
+                params.seed,
+                0,
+            )?
+        };
+        let mut dec = if folds.is_empty() {
+            svm.decision_values(x)?
+        } else {
+            vec![0.0; labels.len()]
+        };
         for fold in &folds {
             let train = x.select_rows(&fold.train)?;
             let test = x.select_rows(&fold.test)?;
@@ -295,6 +305,17 @@ mod tests {
             )
         });
         assert!(p[hi] > p[lo]);
+        // One `true` row: no calibration fold can hold it out, the in-sample sigmoid is used.
+        let mut one = vec![false; 60];
+        one[0] = true;
+        let p1 = PlattSvm::fit_binary(&params(), &x, &one)
+            .unwrap()
+            .predict_positive(&x)
+            .unwrap();
+        assert!(
+            p1[0] > p1[1..].iter().copied().fold(0.0, f64::max),
+            "{p1:?}"
+        );
     }
 
     #[test]

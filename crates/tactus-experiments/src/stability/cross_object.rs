@@ -317,7 +317,11 @@ mod tests {
         assert_eq!((s.n_train, s.n_novel), (90, 30));
         // KLR with and without object features, then the majority, logistic, kNN and SVM.
         assert_eq!(s.scores.len(), 6);
-        assert!(s.scores[5].model.starts_with("RBF SVM"), "{:?}", s.scores[5]);
+        assert!(
+            s.scores[5].model.starts_with("RBF SVM"),
+            "{:?}",
+            s.scores[5]
+        );
         let klr = &s.scores[0];
         assert_eq!(klr.per_object.len(), 1);
         // The rule is the same on every object: KLR must carry it over.
