@@ -1077,7 +1077,7 @@ impl Baseline {
 
 /// Seed of the RBF SVM's Platt folds: a fixed one, so that a baseline's probabilities depend
 /// only on its training rows (the folds it is scored in carry the experiment's seed).
-const SVM_CALIBRATION_SEED: u64 = 0x5eed_5f3;
+const SVM_CALIBRATION_SEED: u64 = 0x05ee_d5f3;
 
 /// Majority class, linear logistic regression, kNN and an RBF SVM on the data set's features,
 /// in `folds`.
