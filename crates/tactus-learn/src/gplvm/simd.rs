@@ -9,9 +9,9 @@
 //!
 //! Each output element (one pair's sums over all points, or one point's sums over all pairs) is
 //! produced by one call in one fixed sequence of operations, so splitting the tiles or the
-//! points among threads cannot change a bit. The kernels are generic over [`Lanes`], with three
-//! implementations: AVX-512 (one register), AVX2 (two) and plain arrays for any other machine.
-//! All three perform the same IEEE operations lane by lane, every multiply-add fused (a C
+//! points among threads cannot change a bit. The kernels are generic over [`Lanes`], with four
+//! implementations: AVX-512 (one register), AVX2 (two), NEON on aarch64 (four) and plain arrays
+//! for any other machine. All four perform the same IEEE operations lane by lane, every multiply-add fused (a C
 //! library `fma` call where the CPU has none, which rounds identically), so the results are
 //! bit-identical whichever runs. Autovectorisation was tried first; the compiler's choice of
 //! register width for the same loops changed with the tile size, hence the explicit types.
@@ -321,6 +321,101 @@ mod x86 {
     }
 }
 
+/// The aarch64 implementation: four NEON registers of two lanes. NEON is part of every
+/// aarch64 CPU's baseline (the target enables it), so it needs no run-time check, and the
+/// intrinsics inline into any function.
+#[cfg(target_arch = "aarch64")]
+mod arm {
+    #![allow(unused_unsafe)]
+    use super::{Lanes, POW2_BIAS, TILE};
+    use std::arch::aarch64::*;
+
+    #[derive(Clone, Copy)]
+    pub(super) struct Neon([float64x2_t; 4]);
+
+    macro_rules! neon {
+        ($($body:tt)*) => {
+            // SAFETY: NEON is in the aarch64 baseline; loads and stores stay inside the
+            // eight-lane arrays they are given.
+            unsafe { $($body)* }
+        };
+    }
+
+    impl Neon {
+        #[inline(always)]
+        fn each(f: impl Fn(usize) -> float64x2_t) -> Self {
+            Self(std::array::from_fn(f))
+        }
+    }
+
+    impl Lanes for Neon {
+        #[inline(always)]
+        fn splat(v: f64) -> Self {
+            Self([neon!(vdupq_n_f64(v)); 4])
+        }
+        #[inline(always)]
+        fn load(s: &[f64; TILE]) -> Self {
+            Self::each(|i| neon!(vld1q_f64(s.as_ptr().add(2 * i))))
+        }
+        #[inline(always)]
+        fn store(self, s: &mut [f64; TILE]) {
+            for i in 0..4 {
+                neon!(vst1q_f64(s.as_mut_ptr().add(2 * i), self.0[i]));
+            }
+        }
+        #[inline(always)]
+        fn add(self, o: Self) -> Self {
+            Self::each(|i| neon!(vaddq_f64(self.0[i], o.0[i])))
+        }
+        #[inline(always)]
+        fn sub(self, o: Self) -> Self {
+            Self::each(|i| neon!(vsubq_f64(self.0[i], o.0[i])))
+        }
+        #[inline(always)]
+        fn mul(self, o: Self) -> Self {
+            Self::each(|i| neon!(vmulq_f64(self.0[i], o.0[i])))
+        }
+        #[inline(always)]
+        fn mul_add(self, a: Self, b: Self) -> Self {
+            // FMLA: b + self * a, one rounding.
+            Self::each(|i| neon!(vfmaq_f64(b.0[i], self.0[i], a.0[i])))
+        }
+        #[inline(always)]
+        fn neg_mul_add(self, a: Self, b: Self) -> Self {
+            // FMLS: b - self * a, one rounding.
+            Self::each(|i| neon!(vfmsq_f64(b.0[i], self.0[i], a.0[i])))
+        }
+        #[inline(always)]
+        fn max(self, o: Self) -> Self {
+            // A compare and a select, not FMAX, whose NaN rule differs from the trait's.
+            Self::each(|i| neon!(vbslq_f64(vcgtq_f64(self.0[i], o.0[i]), self.0[i], o.0[i])))
+        }
+        #[inline(always)]
+        fn min(self, o: Self) -> Self {
+            Self::each(|i| neon!(vbslq_f64(vcltq_f64(self.0[i], o.0[i]), self.0[i], o.0[i])))
+        }
+        #[inline(always)]
+        fn pow2_of_shifted(self) -> Self {
+            Self::each(|i| {
+                neon!({
+                    let bits = vaddq_u64(vreinterpretq_u64_f64(self.0[i]), vdupq_n_u64(POW2_BIAS));
+                    vreinterpretq_f64_u64(vshlq_n_u64::<52>(bits))
+                })
+            })
+        }
+        #[inline(always)]
+        fn zero_where_below(self, t: Self, bound: f64) -> Self {
+            Self::each(|i| {
+                neon!(vbslq_f64(
+                    vcltq_f64(t.0[i], vdupq_n_f64(bound)),
+                    vdupq_n_f64(0.0),
+                    self.0[i]
+                ))
+            })
+        }
+    }
+}
+
 /// Per-point inputs of the psi2 loops, with `inv = 1 / (l^2 + 2 S)` and `r = sqrt(inv)`.
 #[derive(Clone, Copy)]
 pub(crate) struct Psi2Points<'a> {
@@ -561,6 +656,8 @@ fn backward_impl<V: Lanes>(
 pub enum SimdLevel {
     /// Plain arrays of eight lanes: any machine.
     Scalar,
+    /// Four NEON registers (aarch64, where NEON is always there).
+    Neon,
     /// Two AVX2 registers with FMA.
     Avx2,
     /// One AVX-512 register.
@@ -580,12 +677,17 @@ impl SimdLevel {
                 return SimdLevel::Avx2;
             }
         }
+        #[cfg(target_arch = "aarch64")]
+        {
+            return SimdLevel::Neon;
+        }
+        #[allow(unreachable_code)]
         SimdLevel::Scalar
     }
 
     /// The level the kernels run at: the detected one, or a narrower one asked for by the
-    /// environment variable `TACTUS_SIMD` (`scalar`, `avx2`, `avx512`), so that one machine can
-    /// time every path side by side. Asking for more than the CPU has gives what it has; an
+    /// environment variable `TACTUS_SIMD` (`scalar`, `avx2`, `avx512`; `neon` on aarch64), so
+    /// that one machine can time every path side by side. Asking for more than the CPU has gives what it has; an
     /// unknown value is ignored. Read once.
     pub fn active() -> Self {
         static LEVEL: std::sync::OnceLock<SimdLevel> = std::sync::OnceLock::new();
@@ -595,15 +697,17 @@ impl SimdLevel {
                 Ok("scalar") => Some(SimdLevel::Scalar),
                 Ok("avx2") => Some(SimdLevel::Avx2),
                 Ok("avx512") => Some(SimdLevel::Avx512),
+                Ok("neon") if cfg!(target_arch = "aarch64") => Some(SimdLevel::Neon),
                 _ => None,
             };
+            // On aarch64 anything but `scalar` gives NEON: the x86 levels sort above it.
             asked.map_or(detected, |a| a.min(detected))
         })
     }
 }
 
 /// Defines `$name`, running `$imp` on AVX-512 or AVX2 vectors when the CPU has them (and FMA),
-/// else on plain arrays, at [`SimdLevel::active`].
+/// on NEON vectors on aarch64, else on plain arrays, at [`SimdLevel::active`].
 macro_rules! multiversion {
     ($(#[$doc:meta])* $name:ident => $imp:ident ($($arg:ident : $ty:ty),*)) => {
         $(#[$doc])*
@@ -623,8 +727,12 @@ macro_rules! multiversion {
                     SimdLevel::Avx512 => return unsafe { widest($($arg),*) },
                     // SAFETY: as above, AVX2 and FMA are there.
                     SimdLevel::Avx2 => return unsafe { wide($($arg),*) },
-                    SimdLevel::Scalar => {}
+                    SimdLevel::Scalar | SimdLevel::Neon => {}
                 }
+            }
+            #[cfg(target_arch = "aarch64")]
+            if SimdLevel::active() == SimdLevel::Neon {
+                return $imp::<arm::Neon>($($arg),*);
             }
             $imp::<Scalar8>($($arg),*)
         }
@@ -704,6 +812,8 @@ mod tests {
     fn the_kernels_run_at_the_widest_level_the_cpu_has_unless_told_otherwise() {
         let active = SimdLevel::active();
         assert!(active <= SimdLevel::detected());
+        #[cfg(target_arch = "aarch64")]
+        assert_eq!(SimdLevel::detected(), SimdLevel::Neon);
         if std::env::var_os("TACTUS_SIMD").is_none() {
             assert_eq!(active, SimdLevel::detected());
         }
