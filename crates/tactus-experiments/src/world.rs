@@ -58,7 +58,7 @@ pub struct DatasetMix {
 }
 
 /// The world section's results: its datasets, in the order they were collected, and pictures
-/// of a stable and a failed grasp of each of paper 001's objects.
+/// of a stable and a failed grasp of each of paper 001's objects, then of paper 002's.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct WorldResults {
     pub datasets: Vec<DatasetMix>,
@@ -93,6 +93,12 @@ pub fn demo(ctx: &DemoContext) -> Result<WorldResults, ExperimentError> {
         ctx.params(sdh, Protocol::Explore),
         counts(&PAPER_001),
     )?;
+    let (d002_mix, d002) = mix(
+        "Paper 002 V: training and novel objects",
+        FILE_002,
+        ctx.params(sdh, Protocol::Explore),
+        list002,
+    )?;
     let datasets = vec![
         d001_mix,
         mix(
@@ -102,21 +108,33 @@ pub fn demo(ctx: &DemoContext) -> Result<WorldResults, ExperimentError> {
             vec![("box".into(), 50)],
         )?
         .0,
-        mix(
-            "Paper 002 V: training and novel objects",
-            FILE_002,
-            ctx.params(sdh, Protocol::Explore),
-            list002,
-        )?
-        .0,
+        d002_mix,
     ];
-    let objects: Vec<&str> = PAPER_001.iter().map(|(o, _)| *o).collect();
-    let pictures = grasp_pictures(
+    let names = |list: &[(&'static str, usize)]| list.iter().map(|(o, _)| *o).collect::<Vec<_>>();
+    let mut objects002 = names(&PAPER_002_TRAINING);
+    objects002.extend(names(&PAPER_002_NOVEL));
+    let p001 = grasp_pictures(
         ctx.catalog,
         &datasets[0].params,
         &d001.records,
-        &objects,
+        &names(&PAPER_001),
         &ctx.out,
     )?;
+    let pictures = match p001 {
+        Pictures::Drawn(mut drawn) => match grasp_pictures(
+            ctx.catalog,
+            &datasets[2].params,
+            &d002.records,
+            &objects002,
+            &ctx.out,
+        )? {
+            Pictures::Drawn(more) => {
+                drawn.extend(more);
+                Pictures::Drawn(drawn)
+            }
+            missing => missing,
+        },
+        missing => missing,
+    };
     Ok(WorldResults { datasets, pictures })
 }
