@@ -27,9 +27,18 @@ fn failed(o: &Output) -> String {
     e
 }
 
+/// `tactus ARGS --out OUT [--shard SHARD]`.
+fn sharded(args: &[&str], out: &Path, shard: Option<&str>) -> Output {
+    let mut args = args.to_vec();
+    args.extend(["--out", out.to_str().unwrap()]);
+    if let Some(s) = shard {
+        args.extend(["--shard", s]);
+    }
+    tactus(&args)
+}
+
 fn collect(out: &Path, seed: &str, shard: Option<&str>) -> Output {
-    let out = out.to_str().unwrap();
-    let mut args = vec![
+    let args = [
         "sim",
         "collect",
         "--objects",
@@ -38,13 +47,8 @@ fn collect(out: &Path, seed: &str, shard: Option<&str>) -> Output {
         "4,3",
         "--seed",
         seed,
-        "--out",
-        out,
     ];
-    if let Some(s) = shard {
-        args.extend(["--shard", s]);
-    }
-    tactus(&args)
+    sharded(&args, out, shard)
 }
 
 #[test]
@@ -179,8 +183,7 @@ fn the_deploy_scripts_run_the_shards_and_the_merge() {
 }
 
 fn table(out: &Path, shard: Option<&str>) -> Output {
-    let out = out.to_str().unwrap();
-    let mut args = vec![
+    let args = [
         "control",
         "table",
         "--objects",
@@ -189,13 +192,8 @@ fn table(out: &Path, shard: Option<&str>) -> Output {
         "4",
         "--seed",
         "5",
-        "--out",
-        out,
     ];
-    if let Some(s) = shard {
-        args.extend(["--shard", s]);
-    }
-    tactus(&args)
+    sharded(&args, out, shard)
 }
 
 #[test]
