@@ -819,3 +819,88 @@ fn a_lost_frame_is_held_so_the_filters_keep_their_rate() {
     // Without losses the switch changes nothing.
     assert_eq!(lowpass_after(&stream, false), want);
 }
+
+/// A contact past the last sensor: the profile slides off the pads' distal end early in Load,
+/// so the pads read nothing while the finger stays pressed on its stop. The paper's Load waits
+/// for a window it can never reach; with `stall_gap_rad` a finger wound that far past its
+/// motor's position counts as settled and the grasp goes on to Lift & Hold.
+#[test]
+fn a_stalled_finger_whose_pads_feel_nothing_settles_load_with_the_stall_gap() {
+    let script = Script {
+        slip: None,
+        touch_down: None,
+        slide: Some((0.86, 0.2, 10.0)),
+        ..Script::default()
+    };
+    let run_with = |gap: Option<f64>| {
+        let mut cfg = test_config(20.0);
+        // Load needs ten settled samples in a row, so the slide comes before it can settle.
+        cfg.variant.stable_samples = 10;
+        cfg.variant.stall_gap_rad = gap;
+        let hand = ScriptedHand::new(20.0, script).compliant();
+        drive(hand, cfg, 20.0, 100.0, 4.0)
+    };
+    let (cycles, report) = run_with(None);
+    assert_eq!(report.final_phase, Phase::Load, "{:?}", report.events);
+    // Past the slide every finger reads nothing.
+    assert!(cycles.last().unwrap().f_obs.iter().all(|&f| f < 1.0));
+    let (cycles, report) = run_with(Some(0.1));
+    assert_eq!(report.final_phase, Phase::LiftHold, "{:?}", report.events);
+    let settled = first_time(&report.events, |k| {
+        matches!(
+            k,
+            EventKind::Transition {
+                to: Phase::LiftHold,
+                cause: Cause::Stable,
+                ..
+            }
+        )
+    })
+    .unwrap();
+    assert!(settled > 1.0 && settled < 2.0, "settled at {settled} s");
+    // It settled on the gap, not on the pads.
+    let at = cycles.iter().find(|c| c.time >= settled).unwrap();
+    assert!(at.f_obs.iter().all(|&f| f < 1.0), "{:?}", at.f_obs);
+}
+
+/// A slip that finds `F_des` at the pads' full scale: the paper's controller can raise the
+/// grip no further; with `slip_wind_rad` each such response winds the fingers on by that
+/// angle, and the law keeps the wind (a saturated pad reads inside the window).
+#[test]
+fn a_slip_at_full_scale_winds_the_fingers_on_with_the_slip_wind() {
+    // A burst that empties the saturated pads every other sample, above Weber's threshold at
+    // full scale.
+    let script = Script {
+        touch_down: None,
+        slip: Some((2.0, 0.5, 400.0)),
+        ..Script::default()
+    };
+    let run_with = |wind: Option<f64>| {
+        let mut cfg = test_config(20.0);
+        cfg.variant.grip_margin = 20.0;
+        // The improved controller's: no band-pass veto (the emptied pads' mean drop is mid-band).
+        cfg.table_2_1.eps_bp = 1e9;
+        cfg.variant.slip_wind_rad = wind;
+        let hand = ScriptedHand::new(20.0, script).compliant();
+        drive(hand, cfg, 20.0, 100.0, 3.0)
+    };
+    let (plain, report) = run_with(None);
+    assert_eq!(report.final_phase, Phase::LiftHold, "{:?}", report.events);
+    let (wound, report) = run_with(Some(0.02));
+    assert_eq!(report.final_phase, Phase::LiftHold, "{:?}", report.events);
+    let slips = report
+        .events
+        .iter()
+        .filter(|e| matches!(e.kind, EventKind::Slip { .. }))
+        .count();
+    assert!(slips >= 1, "{:?}", report.events);
+    let (a, b) = (plain.last().unwrap(), wound.last().unwrap());
+    assert!(a.f_des.iter().all(|&f| f >= 255.0), "{:?}", a.f_des);
+    for i in 0..3 {
+        let extra = b.value[i] - a.value[i];
+        assert!(
+            extra >= 0.02 * slips as f64 - 1e-9,
+            "finger {i}: {extra} rad more after {slips} slips"
+        );
+    }
+}

@@ -450,6 +450,17 @@ pub struct Variant {
     /// frame looks to the high-passes like a jump, and the placement detector fires in the
     /// air.
     pub hold_lost_samples: bool,
+    /// Paper (none): Load settles when every engaged finger's largest cell is inside the
+    /// window. Some(g): a finger whose commanded angle runs `g` rad ahead of its motor (the
+    /// servo then presses with its stiffness times `g`: 30.8 N m/rad on the ReFlex's MX-28)
+    /// also counts as settled, so a squeeze its pads do not feel (a fingertip or knuckle
+    /// contact) no longer keeps Load from ever settling; the law still drives the finger.
+    pub stall_gap_rad: Option<f64>,
+    /// Paper (none): a slip raises `F_des` by `K_slip`, up to the pad's full scale, and no
+    /// further. Some(w): a slip that finds a finger's `F_des` already at full scale winds that
+    /// finger `w` rad further, so the grip can grow past what its largest cell can measure
+    /// (0.02 rad is 0.6 N m more on the ReFlex's MX-28).
+    pub slip_wind_rad: Option<f64>,
 }
 
 impl Default for Variant {
@@ -462,6 +473,8 @@ impl Default for Variant {
             grip_margin: 1.0,
             grip: GripLaw::Paper,
             hold_lost_samples: false,
+            stall_gap_rad: None,
+            slip_wind_rad: None,
         }
     }
 }
@@ -480,6 +493,8 @@ impl Variant {
             grip_margin: 1.0,
             grip: GripLaw::Paper,
             hold_lost_samples: true,
+            stall_gap_rad: None,
+            slip_wind_rad: None,
         }
     }
 }
@@ -676,6 +691,12 @@ impl ControllerConfig {
                 "must be a finite factor of at least 1",
             ));
         }
+        if let Some(g) = v.stall_gap_rad {
+            positive("variant.stall_gap_rad", g)?;
+        }
+        if let Some(w) = v.slip_wind_rad {
+            positive("variant.slip_wind_rad", w)?;
+        }
         if let GripLaw::Regulated(r) = v.grip {
             if let Some(k) = r.opposing
                 && k >= self.hand.fingers.len()
@@ -846,6 +867,26 @@ mod tests {
                 .to_string()
                 .contains("grip_margin")
         );
+    }
+
+    #[test]
+    fn the_stall_settle_variant_file_is_the_improved_controller_with_its_two_keys() {
+        let text = include_str!("../../../../configs/variants/stall_settle.toml");
+        let cfg = ControllerConfig::from_toml(text).unwrap();
+        let improved = include_str!("../../../../configs/controller_improved.toml");
+        let mut expected = ControllerConfig::from_toml(improved).unwrap();
+        expected.variant.stall_gap_rad = Some(0.06);
+        expected.variant.slip_wind_rad = Some(0.01);
+        assert_eq!(cfg, expected);
+        for (key, value) in [("stall_gap_rad", 0.0), ("slip_wind_rad", f64::NAN)] {
+            let mut c = expected.clone();
+            match key {
+                "stall_gap_rad" => c.variant.stall_gap_rad = Some(value),
+                _ => c.variant.slip_wind_rad = Some(value),
+            }
+            let e = c.validate().unwrap_err().to_string();
+            assert!(e.contains(&format!("variant.{key}")), "{e}");
+        }
     }
 
     #[test]

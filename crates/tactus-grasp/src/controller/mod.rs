@@ -99,6 +99,8 @@ struct FingerState {
     /// `sums_at`).
     sums: [f64; Regulation::MAX_HOLD],
     sums_at: usize,
+    /// The finger motor's position at the last sample (rad, the reading's).
+    position: f64,
 }
 
 impl FingerState {
@@ -118,6 +120,7 @@ impl FingerState {
         cop: None,
         sums: [0.0; Regulation::MAX_HOLD],
         sums_at: 0,
+        position: 0.0,
     };
 }
 
@@ -460,8 +463,9 @@ impl Controller {
                 },
             );
         }
-        for f in &mut self.fingers {
+        for (f, l) in self.fingers.iter_mut().zip(&self.layout.fingers) {
             f.u = 0.0;
+            f.position = reading.actuators.position[l.actuator];
         }
         if self.pending_open {
             self.pending_open = false;
@@ -599,6 +603,15 @@ impl Controller {
                 continue;
             }
             let e = f.f_des - obs;
+            // A finger whose command already runs `stall_gap_rad` ahead of its motor presses
+            // with the servo's stiffness times that gap, whatever its pads read (a contact
+            // past the last sensor, on a fingertip or a knuckle, is felt little or not at
+            // all): it counts as settled, so Load ends; the law still drives it.
+            let stalled = self
+                .cfg
+                .variant
+                .stall_gap_rad
+                .is_some_and(|g| e > 0.0 && f.target - f.position >= g);
             let (inside, u) = match regulated {
                 Some(r) => law::bounded_integral(e, f.f_des, r.deadband, r.gain, r.max_step),
                 None => (
@@ -606,6 +619,7 @@ impl Controller {
                     law::windowed_proportional(e, t.delta_f_minus, t.delta_f_plus, t.k_f),
                 ),
             };
+            let inside = inside || stalled;
             all_inside &= inside;
             f.u = u * self.gain_scale;
             f.target = (f.target + f.u).clamp(l.lower, l.upper);
@@ -786,6 +800,9 @@ impl Controller {
             && let Some(factor) = self.slip_factor(t, &slip)
         {
             let f_des = self.raise_grip(factor, f64::INFINITY);
+            if let Some(w) = self.cfg.variant.slip_wind_rad {
+                self.wind_saturated(w);
+            }
             self.push(
                 t,
                 EventKind::Slip {
@@ -813,6 +830,19 @@ impl Controller {
             f_des = f.f_des;
         }
         f_des
+    }
+
+    /// Winds every engaged finger whose `F_des` is at its pad's full scale `w` rad further:
+    /// the pad can ask for no more, so the grip is raised through the servo (its stiffness
+    /// times `w` of torque more), which the law then holds (a saturated pad reads inside the
+    /// window).
+    fn wind_saturated(&mut self, w: f64) {
+        let grip = self.cfg.variant.grip;
+        for (f, l) in self.fingers.iter_mut().zip(&self.layout.fingers) {
+            if f.engaged && f.f_des >= full_scale(&grip, l) {
+                f.target = (f.target + w).clamp(l.lower, l.upper);
+            }
+        }
     }
 
     /// The largest jump of an engaged finger's centre of pressure since the last sample (cell
