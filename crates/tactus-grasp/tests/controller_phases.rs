@@ -420,7 +420,7 @@ fn nothing_to_grasp_closes_to_the_limits_and_opens() {
         contact: [4.0, 4.0, 4.0],
         slip: None,
         touch_down: None,
-        slide: None,
+        ..Script::default()
     };
     let (_, events) = run(test_config(20.0), script, 20.0, 100.0);
     let empties = events
@@ -903,4 +903,34 @@ fn a_slip_at_full_scale_winds_the_fingers_on_with_the_slip_wind() {
             "finger {i}: {extra} rad more after {slips} slips"
         );
     }
+}
+
+/// A reading that empties for two samples of three while the finger still presses: the
+/// paper's law winds the finger on at the empty samples and back at the full one; holding the
+/// largest `F_obs` of the last three samples (`law_hold_samples`) never winds it on for a
+/// dropout.
+#[test]
+fn a_held_reading_does_not_wind_the_fingers_on_at_each_dropout() {
+    let script = Script {
+        touch_down: None,
+        slip: None,
+        dropout: Some((2.0, 1.0)),
+        ..Script::default()
+    };
+    let winds_in_burst = |hold: usize| {
+        let mut cfg = test_config(20.0);
+        // No slip response, so the law alone moves the fingers during the burst.
+        cfg.table_2_1.eps_slip = 1e9;
+        cfg.variant.law_hold_samples = hold;
+        let hand = ScriptedHand::new(20.0, script).compliant();
+        let (cycles, report) = drive(hand, cfg, 20.0, 100.0, 3.2);
+        assert_eq!(report.final_phase, Phase::LiftHold, "{:?}", report.events);
+        cycles
+            .iter()
+            .filter(|c| c.time > 2.1 && c.time < 3.0 && c.phase == Phase::LiftHold)
+            .filter(|c| c.u.iter().any(|&u| u > 0.0))
+            .count()
+    };
+    assert!(winds_in_burst(1) >= 5, "{}", winds_in_burst(1));
+    assert_eq!(winds_in_burst(3), 0);
 }

@@ -461,6 +461,11 @@ pub struct Variant {
     /// finger `w` rad further, so the grip can grow past what its largest cell can measure
     /// (0.02 rad is 0.6 N m more on the ReFlex's MX-28).
     pub slip_wind_rad: Option<f64>,
+    /// Paper (1): the law reads each finger's `F_obs` of this sample. k > 1: the largest of
+    /// its last k samples (at most [`Regulation::MAX_HOLD`]), so a reading that drops out for a
+    /// sample while the finger still presses (the simulated pads' contacts open and close step
+    /// to step) does not wind the finger on by `K_F` times the whole target.
+    pub law_hold_samples: usize,
 }
 
 impl Default for Variant {
@@ -475,6 +480,7 @@ impl Default for Variant {
             hold_lost_samples: false,
             stall_gap_rad: None,
             slip_wind_rad: None,
+            law_hold_samples: 1,
         }
     }
 }
@@ -495,6 +501,7 @@ impl Variant {
             hold_lost_samples: true,
             stall_gap_rad: None,
             slip_wind_rad: None,
+            law_hold_samples: 1,
         }
     }
 }
@@ -696,6 +703,13 @@ impl ControllerConfig {
         }
         if let Some(w) = v.slip_wind_rad {
             positive("variant.slip_wind_rad", w)?;
+        }
+        if !(1..=Regulation::MAX_HOLD).contains(&v.law_hold_samples) {
+            return Err(bad(
+                "variant.law_hold_samples",
+                v.law_hold_samples,
+                &format!("must be from 1 to {} samples", Regulation::MAX_HOLD),
+            ));
         }
         if let GripLaw::Regulated(r) = v.grip {
             if let Some(k) = r.opposing

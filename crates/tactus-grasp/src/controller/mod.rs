@@ -101,6 +101,10 @@ struct FingerState {
     sums_at: usize,
     /// The finger motor's position at the last sample (rad, the reading's).
     position: f64,
+    /// `F_obs` of the finger's last samples (a ring, newest at `peaks_at`), for
+    /// [`Variant::law_hold_samples`].
+    peaks: [f64; Regulation::MAX_HOLD],
+    peaks_at: usize,
 }
 
 impl FingerState {
@@ -121,6 +125,8 @@ impl FingerState {
         sums: [0.0; Regulation::MAX_HOLD],
         sums_at: 0,
         position: 0.0,
+        peaks: [0.0; Regulation::MAX_HOLD],
+        peaks_at: 0,
     };
 }
 
@@ -446,6 +452,13 @@ impl Controller {
         }
         self.signals.update(&self.layout, reading)?;
         self.history.push(self.signals.max_lowpass());
+        let hold = self.cfg.variant.law_hold_samples;
+        if hold > 1 {
+            for (f, &obs) in self.fingers.iter_mut().zip(self.signals.f_obs()) {
+                f.peaks_at = (f.peaks_at + 1) % hold;
+                f.peaks[f.peaks_at] = obs;
+            }
+        }
         if let GripLaw::Regulated(r) = self.cfg.variant.grip {
             for (f, &sum) in self.fingers.iter_mut().zip(self.signals.f_sum()) {
                 f.sums_at = (f.sums_at + 1) % r.hold_samples;
@@ -594,8 +607,10 @@ impl Controller {
         let mut all_inside = true;
         for ((f, l), &obs) in self.fingers.iter_mut().zip(&self.layout.fingers).zip(f_obs) {
             // The regulated grip feels a finger's whole force, the paper's its largest cell.
+            let hold = self.cfg.variant.law_hold_samples;
             let obs = match regulated {
                 Some(r) => f.held_sum(r.hold_samples),
+                None if hold > 1 => f.peaks[..hold].iter().copied().fold(obs, f64::max),
                 None => obs,
             };
             if !f.engaged {

@@ -84,6 +84,9 @@ pub struct Script {
     /// sample) at which the pressure profile moves along every finger's cells; it stays where
     /// the slide left it.
     pub slide: Option<(f64, f64, f64)>,
+    /// A contact that opens for two samples of every three while the finger still presses
+    /// (the reading drops to nothing): start and length (s).
+    pub dropout: Option<(f64, f64)>,
 }
 
 impl Default for Script {
@@ -93,6 +96,7 @@ impl Default for Script {
             slip: Some((2.0, 0.5, 60.0)),
             touch_down: Some((3.5, 3.0)),
             slide: None,
+            dropout: None,
         }
     }
 }
@@ -183,6 +187,13 @@ impl ScriptedHand {
 
     /// Peak pressure of finger `i` (counts) at the current state, before the sensor rounds it.
     pub fn peak_counts(&self, i: usize) -> f64 {
+        if let Some((start, len)) = self.script.dropout
+            && self.time >= start
+            && self.time < start + len
+            && ((self.time - start) / self.dt).round() as i64 % 3 != 0
+        {
+            return 0.0;
+        }
         let base = STIFFNESS * (self.pushing_angle(i) - self.script.contact[i]).max(0.0);
         let burst = match self.script.slip {
             Some((start, len, amp))
