@@ -96,8 +96,8 @@ pub fn collect_file(
         world
     });
     let mut writer = IncrementalWriter::open(out, meta)?;
-    let done_before = writer.done_keys();
-    let done = |o: &str, id: TrialId| done_before.contains(&(o.to_string(), id));
+    let done_before = writer.done();
+    let done = |o: &str, id: TrialId| done_before.contains(o, id);
     let mine = |n: usize| (0..n as u64).filter(|&i| params.runs(i));
     let total: usize = counts.iter().map(|(_, n)| mine(*n).count()).sum();
     let already = counts

@@ -30,7 +30,7 @@
 //! (`<file>.parts/part-NNNNN.parquet`, each written whole and renamed into place), so an
 //! interrupted collection keeps every finished trial; rerunning it resumes, and
 //! [`IncrementalWriter::finish`] merges everything into the dataset file.
-use std::collections::{BTreeMap, BTreeSet, HashMap};
+use std::collections::{BTreeMap, HashMap};
 use std::fs::{self, File};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -51,6 +51,7 @@ use tactus_core::{
 };
 
 use crate::error::IoError;
+pub use crate::trial_set::TrialSet;
 
 /// Layout version of the dataset files this build writes and reads.
 pub const SCHEMA_VERSION: u32 = 2;
@@ -370,13 +371,26 @@ pub fn write(path: &Path, meta: &DatasetMeta, records: &[GraspRecord]) -> Result
     Ok(())
 }
 
-fn writer_properties() -> WriterProperties {
-    WriterProperties::builder()
+/// The writer's settings for a dataset of `schema`.
+///
+/// Columns of floats are written without a dictionary: poses, joint states and outcomes
+/// hardly repeat a value, so a dictionary only grows (by a value and a hash-table entry for
+/// nearly every value, until the row group ends) and the file is no smaller for it. Counts,
+/// names and verdicts repeat and keep theirs.
+fn writer_properties(schema: &Schema) -> Result<WriterProperties, parquet::errors::ParquetError> {
+    let columns = parquet::arrow::ArrowSchemaConverter::new().convert(schema)?;
+    let mut builder = WriterProperties::builder()
         .set_compression(Compression::SNAPPY)
         .set_created_by(format!("tactus {}", env!("CARGO_PKG_VERSION")))
         .set_max_row_group_row_count(Some(ROW_GROUP_ROWS))
         .set_data_page_size_limit(PAGE_BYTES)
-        .build()
+        .set_data_page_row_count_limit(PAGE_ROWS);
+    for column in columns.columns() {
+        if column.physical_type() == parquet::basic::Type::DOUBLE {
+            builder = builder.set_column_dictionary_enabled(column.path().clone(), false);
+        }
+    }
+    Ok(builder.build())
 }
 
 /// Rows of a row group. The Parquet writer keeps a row group's encoded pages in memory until
@@ -389,6 +403,15 @@ const ROW_GROUP_ROWS: usize = 1024;
 /// hundreds of values a trial) before it encodes them, so the default of 1 MiB a column let
 /// memory grow for the first thousand trials.
 const PAGE_BYTES: usize = 64 * 1024;
+
+/// Rows of a data page at most. [`PAGE_BYTES`] alone does not bound a page of a
+/// dictionary-encoded column: the writer compares the limit with the page's *encoded* size,
+/// a few bits a value for a pad's counts (mostly zeros, few distinct values), while it holds
+/// every value's dictionary index as 8 bytes until the page is cut. A page of a pad's
+/// column of the SDH then took about 780 trials, some 520 kB of indices a pad: most of what
+/// a collection's and a merge's memory grew by from 100 to 1000 trials. Cut by rows, a page
+/// holds one batch of trials.
+const PAGE_ROWS: usize = BATCH_ROWS;
 
 /// Rows of the batches handed to the Parquet writer, and decoded at a time by a streaming
 /// read. A batch holds its records decoded (several kB a trial with the pads' cells), so a
@@ -430,8 +453,8 @@ fn write_chunks<C: AsRef<[GraspRecord]>>(
     let parquet = |e: parquet::errors::ParquetError| content_err(path, e.to_string());
     let mut count = 0;
     crate::atomic::write_with(path, |file| {
-        let mut writer =
-            ArrowWriter::try_new(file, schema, Some(writer_properties())).map_err(parquet)?;
+        let properties = writer_properties(&schema).map_err(parquet)?;
+        let mut writer = ArrowWriter::try_new(file, schema, Some(properties)).map_err(parquet)?;
         while let Some(chunk) = next()? {
             let chunk = chunk.as_ref();
             count += chunk.len();
@@ -717,7 +740,7 @@ pub struct IncrementalWriter {
     parts: PathBuf,
     meta: DatasetMeta,
     next_part: usize,
-    done: BTreeSet<(String, TrialId)>,
+    done: TrialSet,
 }
 
 impl IncrementalWriter {
@@ -726,7 +749,7 @@ impl IncrementalWriter {
     /// parameters, or this is an error that says so.
     pub fn open(path: &Path, mut meta: DatasetMeta) -> Result<Self, IoError> {
         let parts = part_dir(path);
-        let mut done = BTreeSet::new();
+        let mut done = TrialSet::default();
         let mut next_part = 0;
         let mut sources = Vec::new();
         if path.exists() {
@@ -739,7 +762,7 @@ impl IncrementalWriter {
             let mut stream = RecordStream::open(file)?;
             meta.absorb(&stream.meta, file)?;
             while let Some(r) = stream.next()? {
-                done.insert(key(&r));
+                done.insert(&r.object, r.trial);
             }
         }
         Ok(Self {
@@ -753,11 +776,11 @@ impl IncrementalWriter {
 
     /// Whether the trial `index` of `object` is already written.
     pub fn is_done(&self, object: &str, trial: TrialId) -> bool {
-        self.done.contains(&(object.to_string(), trial))
+        self.done.contains(object, trial)
     }
 
-    /// The (object, trial) keys already written.
-    pub fn done_keys(&self) -> BTreeSet<(String, TrialId)> {
+    /// The trials already written (a copy: about a bit a trial).
+    pub fn done(&self) -> TrialSet {
         self.done.clone()
     }
 
@@ -777,7 +800,9 @@ impl IncrementalWriter {
             .join(format!("part-{:05}.parquet", self.next_part));
         write(&file, &self.meta, records)?;
         self.next_part += 1;
-        self.done.extend(records.iter().map(key));
+        for r in records {
+            self.done.insert(&r.object, r.trial);
+        }
         Ok(())
     }
 
@@ -933,10 +958,10 @@ fn merge_files(
     let order = MergeOrder::of(sources)?;
     if !order.sorted {
         let mut records = Vec::new();
-        let mut seen = BTreeSet::new();
+        let mut seen = TrialSet::default();
         for path in sources {
             for r in read(path)?.records {
-                if repeats == Repeats::Refuse && !seen.insert(key(&r)) {
+                if repeats == Repeats::Refuse && !seen.insert(&r.object, r.trial) {
                     return Err(repeated(path, &r));
                 }
                 records.push(r);

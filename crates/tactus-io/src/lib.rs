@@ -9,5 +9,6 @@ pub mod export;
 pub mod mcap;
 pub mod model;
 pub mod summary;
+pub mod trial_set;
 
 pub use error::IoError;

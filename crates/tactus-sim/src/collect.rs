@@ -152,12 +152,13 @@ pub fn collect<E: std::error::Error + Send + 'static>(
                 *count,
             )?),
         };
-        let todo: Vec<TrialId> = (0..*count as u64)
+        // Drawn a chunk at a time: a list of every trial to run would grow with the trials.
+        let mut todo = (0..*count as u64)
             .filter(|&index| params.runs(index))
             .map(|index| TrialId { seed, index })
             .filter(|id| !done(name, *id))
-            .collect();
-        if todo.is_empty() {
+            .peekable();
+        if todo.peek().is_none() {
             continue;
         }
         let scene = Arc::new(Scene::new(
@@ -165,7 +166,11 @@ pub fn collect<E: std::error::Error + Send + 'static>(
             Some(object.clone()),
             params.trial.world(),
         )?);
-        for part in todo.chunks(chunk) {
+        loop {
+            let part: Vec<TrialId> = todo.by_ref().take(chunk).collect();
+            if part.is_empty() {
+                break;
+            }
             let results: Vec<Result<GraspRecord, SimError>> = part
                 .par_iter()
                 .map_init(
