@@ -28,7 +28,7 @@ pub use error::SimError;
 pub use faults::{Fault, FaultKind, FaultPlan, Faulty};
 pub use fingers::{FingerContacts, HandFingers, finger_contacts};
 pub use hands::{BuiltinHand, HandModel};
-pub use mjcf::Surface;
+pub use mjcf::{FrictionCone, Surface};
 pub use monitor::{HeldObjectMonitor, MonitorLimits};
 pub use scene::{Scene, SurfaceId};
 pub use sim_hand::{Sensors, SimHand};

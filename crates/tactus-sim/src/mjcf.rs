@@ -20,6 +20,8 @@ pub struct WorldOptions {
     pub timestep: f64,
     /// Friction of the table top (varnished wood against the objects' materials).
     pub table_friction: f64,
+    /// The shape of the contacts' friction cones.
+    pub cone: FrictionCone,
 }
 
 impl Default for WorldOptions {
@@ -27,6 +29,36 @@ impl Default for WorldOptions {
         Self {
             timestep: 0.002,
             table_friction: 0.5,
+            cone: FrictionCone::default(),
+        }
+    }
+}
+
+/// How MuJoCo bounds a contact's friction by its normal force.
+///
+/// Elliptic cones are Coulomb's law itself and the default of every experiment. The pyramidal
+/// cone (its edges at the friction limit along each tangent axis, so it holds less friction
+/// between them) is a linear approximation that spares the solver the cones' Hessian update,
+/// the largest single cost of a grasp's step; it changes the physics a little, so it is a
+/// switch to measure, not a free speed-up.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FrictionCone {
+    #[default]
+    Elliptic,
+    Pyramidal,
+}
+
+impl FrictionCone {
+    /// Whether this is the default cone (configurations leave it out when they serialise).
+    pub fn is_default(&self) -> bool {
+        *self == Self::default()
+    }
+
+    fn mujoco(self) -> MjtCone {
+        match self {
+            Self::Elliptic => MjtCone::mjCONE_ELLIPTIC,
+            Self::Pyramidal => MjtCone::mjCONE_PYRAMIDAL,
         }
     }
 }
@@ -220,7 +252,7 @@ pub fn scene_spec(
     }
     let opt = spec.option_mut();
     opt.timestep = options.timestep;
-    opt.cone = MjtCone::mjCONE_ELLIPTIC as i32;
+    opt.cone = options.cone.mujoco() as i32;
     opt.impratio = 10.0;
     opt.integrator = MjtIntegrator::mjINT_IMPLICITFAST as i32;
     let visual = spec.visual_mut();

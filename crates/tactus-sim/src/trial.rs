@@ -15,7 +15,7 @@ use crate::catalog::{Fingers, ObjectSpec};
 use crate::error::SimError;
 use crate::explore::{ExplorationParams, sample_grasp};
 use crate::hands::{HandModel, Link};
-use crate::mjcf::WorldOptions;
+use crate::mjcf::{FrictionCone, WorldOptions};
 use crate::sim_hand::SimHand;
 
 /// Version of the trial code's behaviour, recorded in every dataset's world fingerprints
@@ -39,6 +39,11 @@ pub struct TrialConfig {
     pub timestep: f64,
     /// Friction of the table top.
     pub table_friction: f64,
+    /// Shape of the contacts' friction cones (`cone = "pyramidal"` to trade a little physics
+    /// for speed; left out of the serialised configuration when it is the default, so that
+    /// datasets collected before it existed keep their collection parameters).
+    #[serde(skip_serializing_if = "FrictionCone::is_default")]
+    pub cone: FrictionCone,
     /// Exploration spread around the seed grasps (objects may override it).
     pub exploration: ExplorationParams,
     /// The object is placed uniformly within +/- this of the table centre, in x and y (m).
@@ -89,6 +94,7 @@ impl Default for TrialConfig {
         Self {
             timestep: w.timestep,
             table_friction: w.table_friction,
+            cone: w.cone,
             exploration: ExplorationParams::default(),
             placement_range: 0.08,
             settle_time: 0.3,
@@ -118,6 +124,7 @@ impl TrialConfig {
         WorldOptions {
             timestep: self.timestep,
             table_friction: self.table_friction,
+            cone: self.cone,
         }
     }
 
@@ -545,6 +552,49 @@ mod tests {
         let config: TrialConfig = toml::from_str(&text).unwrap();
         assert_eq!(config, TrialConfig::default());
         config.validate().unwrap();
+    }
+
+    #[test]
+    fn the_fast_step_variant_changes_the_step_alone() {
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../configs/variants/fast_step.toml"
+        );
+        let config: TrialConfig = toml::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+        config.validate().unwrap();
+        assert_eq!(
+            config,
+            TrialConfig {
+                timestep: 0.004,
+                ..Default::default()
+            }
+        );
+    }
+
+    #[test]
+    fn the_cone_is_a_switch_the_default_does_not_write() {
+        // Datasets record their configuration: the default's must read as before the switch.
+        let default = toml::to_string(&TrialConfig::default()).unwrap();
+        assert!(!default.contains("cone"), "{default}");
+        let pyramidal: TrialConfig = toml::from_str("cone = \"pyramidal\"").unwrap();
+        assert_eq!(pyramidal.cone, FrictionCone::Pyramidal);
+        let written = toml::to_string(&pyramidal).unwrap();
+        assert!(written.contains("cone = \"pyramidal\""), "{written}");
+        assert!(toml::from_str::<TrialConfig>("cone = \"round\"").is_err());
+        // The scene's compiled model takes it.
+        let hand = HandModel::resolve("sdh").unwrap();
+        let cone = |config: &TrialConfig| {
+            let scene = crate::Scene::new(hand.clone(), None, config.world()).unwrap();
+            scene.model.opt().cone
+        };
+        assert_eq!(
+            cone(&TrialConfig::default()),
+            mujoco_rs::prelude::MjtCone::mjCONE_ELLIPTIC as i32
+        );
+        assert_eq!(
+            cone(&pyramidal),
+            mujoco_rs::prelude::MjtCone::mjCONE_PYRAMIDAL as i32
+        );
     }
 
     #[test]

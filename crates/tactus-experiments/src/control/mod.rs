@@ -168,6 +168,7 @@ pub fn world(
         WorldOptions {
             timestep: cfg.timestep,
             table_friction: cfg.table_friction,
+            ..WorldOptions::default()
         },
         vec![cfg.platform.clone()],
     )?;
