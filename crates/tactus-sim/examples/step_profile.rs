@@ -4,10 +4,11 @@
 //! an `mjcb_passive` callback, which runs once per forward pass, after collision).
 //!
 //! Solver settings can be overridden for a convergence check (`SOLVER=newton|cg|pgs`,
-//! `ITERATIONS`, `TOLERANCE`, `LS_ITERATIONS`), and the time step (`TIMESTEP`, seconds: a
-//! change of the physics, not only of its cost), so that a setting is judged by the trials' own
-//! outcome (the stable share printed at the end, and `OUTCOMES=FILE` writes one verdict a line
-//! for a trial-by-trial comparison) as well as by its time. MuJoCo's option flags can be
+//! `ITERATIONS`, `TOLERANCE`, `LS_ITERATIONS`), and the time step (`TIMESTEP`, seconds) and
+//! the friction cone (`CONE=pyramidal`), which change the physics, not only its cost, so that
+//! a setting is judged by the trials' own outcome (the stable share printed at the end, and
+//! `OUTCOMES=FILE` writes one verdict a line for a trial-by-trial comparison) as well as by its
+//! time. MuJoCo's option flags can be
 //! switched the same way: `DISABLE=island,midphase,...` and `ENABLE=sleep,...` (the names of
 //! `mjtDisableBit` and `mjtEnableBit` without their prefix, in lower case), `SLEEP_TOLERANCE`.
 //!
@@ -21,7 +22,7 @@ use tactus_core::TrialId;
 use tactus_sim::mujoco_rs::mujoco_c::{self, mjData, mjModel, mjtNum, mjtTimer};
 use tactus_sim::mujoco_rs::prelude::MjtSolver;
 use tactus_sim::trial::{TrialConfig, exploration_spec, run_trial};
-use tactus_sim::{Catalog, HandModel, Scene, SimHand};
+use tactus_sim::{Catalog, FrictionCone, HandModel, Scene, SimHand};
 
 static EPOCH: OnceLock<Instant> = OnceLock::new();
 static PASSES: AtomicU64 = AtomicU64::new(0);
@@ -59,8 +60,27 @@ fn list(name: &str) -> Vec<String> {
         .collect()
 }
 
-fn disable_bit(name: &str) -> Result<u32, String> {
-    use mujoco_c::mjtDisableBit::*;
+/// The bits of the flags named in the environment variable `var` (see [`list`]), each found
+/// among `all` by its name in lower case without `prefix` (`mjdsbl_`, `mjenbl_`).
+fn flag_bits<T: std::fmt::Debug + Copy>(
+    var: &str,
+    prefix: &str,
+    all: &[T],
+    bit: fn(T) -> u32,
+) -> Result<i32, String> {
+    let mut bits = 0;
+    for name in list(var) {
+        let flag = all
+            .iter()
+            .find(|b| format!("{b:?}").to_lowercase() == format!("{prefix}{name}"))
+            .ok_or_else(|| format!("{var}: no flag {name:?}"))?;
+        bits |= bit(*flag);
+    }
+    Ok(bits as i32)
+}
+
+fn disable_bits() -> Result<i32, String> {
+    use mujoco_c::mjtDisableBit::{self, *};
     let all = [
         mjDSBL_CONSTRAINT,
         mjDSBL_EQUALITY,
@@ -83,14 +103,11 @@ fn disable_bit(name: &str) -> Result<u32, String> {
         mjDSBL_ISLAND,
         mjDSBL_MULTICCD,
     ];
-    all.into_iter()
-        .find(|b| format!("{b:?}").to_lowercase() == format!("mjdsbl_{name}"))
-        .map(|b| b as u32)
-        .ok_or_else(|| format!("DISABLE: no flag {name:?}"))
+    flag_bits("DISABLE", "mjdsbl_", &all, |b: mjtDisableBit| b as u32)
 }
 
-fn enable_bit(name: &str) -> Result<u32, String> {
-    use mujoco_c::mjtEnableBit::*;
+fn enable_bits() -> Result<i32, String> {
+    use mujoco_c::mjtEnableBit::{self, *};
     let all = [
         mjENBL_OVERRIDE,
         mjENBL_ENERGY,
@@ -100,10 +117,7 @@ fn enable_bit(name: &str) -> Result<u32, String> {
         mjENBL_DIAGEXACT,
         mjENBL_IPC,
     ];
-    all.into_iter()
-        .find(|b| format!("{b:?}").to_lowercase() == format!("mjenbl_{name}"))
-        .map(|b| b as u32)
-        .ok_or_else(|| format!("ENABLE: no flag {name:?}"))
+    flag_bits("ENABLE", "mjenbl_", &all, |b: mjtEnableBit| b as u32)
 }
 
 const STAGES: [(mjtTimer, &str); 13] = [
@@ -136,6 +150,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     if let Some(dt) = env("TIMESTEP") {
         config.timestep = dt;
     }
+    if let Some(cone) = std::env::var("CONE").ok().as_deref() {
+        config.cone = match cone {
+            "elliptic" => FrictionCone::Elliptic,
+            "pyramidal" => FrictionCone::Pyramidal,
+            other => return Err(format!("CONE={other:?}: elliptic or pyramidal").into()),
+        };
+    }
     let mut scene = Scene::new(hand.clone(), Some(object.clone()), config.world())?;
     {
         let model = Arc::get_mut(&mut scene.model).ok_or("the scene's model is shared")?;
@@ -160,12 +181,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         if let Some(v) = env("SLEEP_TOLERANCE") {
             opt.sleep_tolerance = v;
         }
-        for name in list("DISABLE") {
-            opt.disableflags |= disable_bit(&name)? as i32;
-        }
-        for name in list("ENABLE") {
-            opt.enableflags |= enable_bit(&name)? as i32;
-        }
+        opt.disableflags |= disable_bits()?;
+        opt.enableflags |= enable_bits()?;
         eprintln!(
             "solver {} iterations {} tolerance {:e} ls_iterations {} disableflags {:#x} \
              enableflags {:#x}",
