@@ -3,6 +3,7 @@
 //! is `1 - steps * mj_step / trial`, with the steps a trial takes printed below.
 use std::hint::black_box;
 use std::sync::Arc;
+use std::time::{Duration, Instant};
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use tactus_core::{Hand, HandReading, TrialId};
@@ -20,6 +21,39 @@ fn setup() -> (SimHand, tactus_sim::TrialSpec, TrialConfig) {
     let spec = exploration_spec(&mut id.rng(), id, &hand, &object, &config)
         .expect("a seed the SDH can make");
     (sim, spec, config)
+}
+
+const INTEGRATION: u32 = tactus_sim::mujoco_rs::prelude::MjtState::mjSTATE_INTEGRATION as u32;
+
+/// Steps of a run from the holding state.
+const RUN: u64 = 100;
+
+/// The time of `iters` calls of `step`, in runs of [`RUN`] steps that each start from the
+/// holding state `saved` (restoring it is not timed). Both step benches so time the same
+/// stretch of the hold: run on without a restore, the bare `mj_step`, whose controls stay as
+/// the servos last set them, drifts into other contacts than the servoed step, and the two
+/// figures stop being comparable.
+fn from_holding(
+    sim: &mut SimHand,
+    saved: &[f64],
+    iters: u64,
+    step: impl Fn(&mut SimHand),
+) -> Duration {
+    let mut total = Duration::ZERO;
+    let mut left = iters;
+    while left > 0 {
+        let n = left.min(RUN);
+        sim.data_mut()
+            .set_state(saved, INTEGRATION)
+            .expect("the saved state");
+        let start = Instant::now();
+        for _ in 0..n {
+            step(sim);
+        }
+        total += start.elapsed();
+        left -= n;
+    }
+    total
 }
 
 fn bench(c: &mut Criterion) {
@@ -42,25 +76,13 @@ fn bench(c: &mut Criterion) {
     // The state after a trial: the hand holds the lifted bottle.
     let mut rng = spec.id.rng();
     run_trial(&mut sim, &spec, &config, &mut rng).expect("trial");
-    let saved = sim
-        .data()
-        .state(tactus_sim::mujoco_rs::prelude::MjtState::mjSTATE_INTEGRATION as u32);
+    let saved = sim.data().state(INTEGRATION);
     let mut g = c.benchmark_group("step while holding");
     g.bench_function("mj_step", |b| {
-        b.iter(|| {
-            sim.data_mut().step();
-        });
-        let _ = sim.data_mut().set_state(
-            &saved,
-            tactus_sim::mujoco_rs::prelude::MjtState::mjSTATE_INTEGRATION as u32,
-        );
+        b.iter_custom(|iters| from_holding(&mut sim, &saved, iters, |sim| sim.data_mut().step()))
     });
     g.bench_function("SimHand::step (servos + mj_step)", |b| {
-        b.iter(|| sim.step());
-        let _ = sim.data_mut().set_state(
-            &saved,
-            tactus_sim::mujoco_rs::prelude::MjtState::mjSTATE_INTEGRATION as u32,
-        );
+        b.iter_custom(|iters| from_holding(&mut sim, &saved, iters, SimHand::step))
     });
     let mut reading = HandReading::for_spec(sim.spec());
     g.bench_function("tactile and joint read", |b| {
