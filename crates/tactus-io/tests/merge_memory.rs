@@ -108,7 +108,8 @@ impl Hand {
                 .map(|(k, l)| {
                     let cells = (0..l.cells() as u64)
                         .map(|c| {
-                            let touched = (index + k as u64) % 3 != 0 && (c + index) % 7 < 2;
+                            let touched =
+                                !(index + k as u64).is_multiple_of(3) && (c + index) % 7 < 2;
                             let mix = (index * 31 + c * 17 + k as u64 * 5) % 300;
                             if touched { (mix + 1) as f64 } else { 0.0 }
                         })
