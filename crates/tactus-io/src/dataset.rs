@@ -408,9 +408,9 @@ const PAGE_BYTES: usize = 64 * 1024;
 /// dictionary-encoded column: the writer compares the limit with the page's *encoded* size,
 /// a few bits a value for a pad's counts (mostly zeros, few distinct values), while it holds
 /// every value's dictionary index as 8 bytes until the page is cut. A page of a pad's
-/// column of the SDH then took about 780 trials, some 520 kB of indices a pad: most of what
-/// a collection's and a merge's memory grew by from 100 to 1000 trials. Cut by rows, a page
-/// holds one batch of trials.
+/// column of the SDH then took hundreds of trials: at 1000 trials the indices held 4.5 MB
+/// (heaptrack of a merge), most of what a collection's and a merge's memory grew by from 100
+/// to 1000 trials. Cut by rows, a page holds one batch of trials.
 const PAGE_ROWS: usize = BATCH_ROWS;
 
 /// Rows of the batches handed to the Parquet writer, and decoded at a time by a streaming
