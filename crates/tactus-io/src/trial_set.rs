@@ -2,8 +2,8 @@
 //!
 //! A collection asks, for every trial it could run, whether the dataset (or its part files)
 //! has it. A set of `(object, TrialId)` keys costs some 80 bytes a trial (an owned object name,
-//! the id and the tree's nodes), and the collection keeps adding to it: the one store of a
-//! collection whose size followed its trials. Trial indices of one object and seed run from 0
+//! the id and the tree's nodes), and the collection adds every trial it writes, so its memory
+//! followed its trials. Trial indices of one object and seed run from 0
 //! to the trial count (every K-th of them for a shard), so a bit a possible index holds them in
 //! a few hundred bytes for thousands of trials; indices far beyond any count (a hand-made file)
 //! go to an ordinary set instead of a bitmap that long.
