@@ -380,7 +380,7 @@ pub fn trials_csv(results: &[TrialMetrics]) -> Result<String, ReportError> {
     )?)
 }
 
-fn trials_header() -> [String; 29] {
+fn trials_header() -> [String; 32] {
     [
         "object",
         "controller",
@@ -411,12 +411,15 @@ fn trials_header() -> [String; 29] {
         "fault_phase",
         "fault_response",
         "fault_time_s",
+        "landing",
+        "landing_during",
+        "fell_during",
     ]
     .map(String::from)
 }
 
 /// Trial `t`'s line of the trials CSV.
-fn trial_row(t: &TrialMetrics) -> [String; 29] {
+fn trial_row(t: &TrialMetrics) -> [String; 32] {
     [
         t.object.clone(),
         t.controller.clone(),
@@ -450,6 +453,13 @@ fn trial_row(t: &TrialMetrics) -> [String; 29] {
             format!("{:?}", f.response).to_lowercase()
         }),
         opt(t.fault.map(|f| f.time)),
+        t.landing.map_or(String::new(), |l| {
+            let on = if l.on_platform { "platform" } else { "table" };
+            let how = if l.set_down { "set_down" } else { "drop" };
+            format!("{how}_on_{on}")
+        }),
+        t.landing.map_or("", |l| l.during.name()).to_string(),
+        t.fell_during.map_or("", ScriptStage::name).to_string(),
     ]
 }
 /// At most this many sensors go in one chart (the palette's colours).

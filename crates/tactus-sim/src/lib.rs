@@ -29,7 +29,7 @@ pub use faults::{Fault, FaultKind, FaultPlan, Faulty};
 pub use fingers::{FingerContacts, HandFingers, finger_contacts};
 pub use hands::{BuiltinHand, HandModel};
 pub use mjcf::Surface;
-pub use monitor::{HeldObjectMonitor, MonitorLimits};
+pub use monitor::{HeldObjectMonitor, Landing, MonitorLimits, Support};
 pub use scene::{Scene, SurfaceId};
 pub use sim_hand::{Sensors, SimHand};
 pub use trial::{TrialConfig, TrialSpec, run_trial};

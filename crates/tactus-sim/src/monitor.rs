@@ -6,6 +6,16 @@
 //! The protocol that drives the hand tells the monitor what it is doing (the stage `S` of its
 //! script, when the carry starts and ends, when the lift is over); the monitor keeps, for each
 //! judgement, the stage it happened in.
+//!
+//! Once the carry has begun and the object has left every support, its next contact with the
+//! table or the target surface is its landing ([`Landing`]), judged a deliberate set-down or a
+//! drop: a hand that sets an object down still holds it as it meets the support (two or more
+//! parts of the hand touch it) and moves it slowly (at most [`MonitorLimits::set_down_speed`];
+//! a fall of 1 cm already reaches 0.44 m/s), and the object then stays there, upright and at
+//! rest. An object that meets the support with nothing holding it, or fast, or that ends
+//! tipped over or elsewhere, was dropped. So a safe state that sets the object down on the
+//! table can be told from losing it; the older judgement ([`HeldObjectMonitor::lost`]) counts
+//! any table contact after the pick as a loss, as the pick-and-place protocol wants it.
 use crate::error::SimError;
 use crate::scene::SurfaceId;
 use crate::sim_hand::SimHand;
@@ -23,6 +33,37 @@ pub struct MonitorLimits {
     /// Physics steps in each finger's moving average of its force on the object (the crush
     /// judgement; see [`CrushAverage`]).
     pub crush_steps: usize,
+    /// A landing is a set-down only if the object met the support at most this fast (m/s) ...
+    pub set_down_speed: f64,
+    /// ... while at least this many parts of the hand (fingers, the palm) touched it.
+    pub set_down_contacts: usize,
+    /// ... and the object ends on that support with its axis within this of vertical (rad)
+    /// and moving at most `set_down_speed / 10`.
+    pub upright_rad: f64,
+}
+
+/// The support an object landed on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Support {
+    Table,
+    Target,
+}
+
+/// The object's first contact with a support after it left them all (see the module's doc).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Landing<S> {
+    pub support: Support,
+    /// Simulation time (s) and the protocol's stage then.
+    pub time: f64,
+    pub stage: S,
+    /// Parts of the hand touching the object at that step, and its speed (m/s).
+    pub hand_parts: usize,
+    pub speed: f64,
+    /// Whether the hand still held it then (see [`MonitorLimits`]); a set-down also needs the
+    /// object to end there upright and at rest ([`HeldObjectMonitor::finish`]).
+    pub held: bool,
+    /// Judged at the end: a deliberate set-down, not a drop.
+    pub set_down: bool,
 }
 
 /// Each finger's force on the object averaged over the last `steps` physics steps (a ring of
@@ -104,6 +145,11 @@ pub struct HeldObjectMonitor<S> {
     peak_finger: f64,
     fingers: Vec<f64>,
     crush: CrushAverage,
+    /// The carry has begun and the object has left every support since.
+    airborne: bool,
+    landing: Option<Landing<S>>,
+    /// The object moved `drop_distance` in the hand before any landing, in this stage.
+    left_hand: Option<S>,
 }
 
 impl<S: Copy> HeldObjectMonitor<S> {
@@ -136,6 +182,9 @@ impl<S: Copy> HeldObjectMonitor<S> {
             peak_finger: 0.0,
             fingers: vec![0.0; fingers],
             crush: CrushAverage::new(fingers, limits.crush_steps),
+            airborne: false,
+            landing: None,
+            left_hand: None,
         })
     }
 
@@ -196,23 +245,90 @@ impl<S: Copy> HeldObjectMonitor<S> {
         {
             self.peak_impact = self.peak_impact.max(on_target);
         }
+        let on_table = sim.object_surface_force(SurfaceId::Table);
+        if self.reference.is_some() && self.landing.is_none() {
+            let support = if on_target > 0.0 && self.target != SurfaceId::Table {
+                Some(Support::Target)
+            } else if on_table > 0.0 {
+                Some(Support::Table)
+            } else {
+                None
+            };
+            match support {
+                None => self.airborne = true,
+                Some(support) if self.airborne => {
+                    let hand_parts = self.fingers.iter().filter(|&&f| f > 0.0).count();
+                    let speed = sim.object_velocity()?.norm();
+                    let held = hand_parts >= self.limits.set_down_contacts
+                        && speed <= self.limits.set_down_speed;
+                    self.landing = Some(Landing {
+                        support,
+                        time: t,
+                        stage: self.stage,
+                        hand_parts,
+                        speed,
+                        held,
+                        set_down: false,
+                    });
+                }
+                Some(_) => {}
+            }
+        }
         if let Some(reference) = self.reference {
             let here = object.relative_to(&sim.palm_pose());
             let moved = here.translation_distance(&reference);
+            if !released
+                && self.landing.is_none()
+                && self.left_hand.is_none()
+                && moved > self.limits.drop_distance
+            {
+                self.left_hand = Some(self.stage);
+            }
             if !released && self.first_contact.is_none() {
                 self.in_hand_motion = self.in_hand_motion.max(moved);
                 if self.carrying {
                     self.carry_motion = self.carry_motion.max(moved);
                 }
-                if moved > self.limits.drop_distance
-                    || (self.picked && sim.object_surface_force(SurfaceId::Table) > 0.0)
-                {
+                if moved > self.limits.drop_distance || (self.picked && on_table > 0.0) {
                     self.lost = true;
                     self.lost_during.get_or_insert(self.stage);
                 }
             }
         }
         Ok(())
+    }
+
+    /// Judges the landing at the end of the trial: a set-down if the hand held the object as
+    /// it met the support and it rests there now, upright.
+    pub fn finish(&mut self, sim: &SimHand) -> Result<(), SimError> {
+        let Some(landing) = self.landing.as_mut() else {
+            return Ok(());
+        };
+        let surface = match landing.support {
+            Support::Table => SurfaceId::Table,
+            Support::Target => self.target,
+        };
+        let axis = sim.object_pose()?.transform_vector(&nalgebra::Vector3::z());
+        let upright = axis.z >= self.limits.upright_rad.cos();
+        let at_rest = sim.object_velocity()?.norm() <= 0.1 * self.limits.set_down_speed;
+        landing.set_down =
+            landing.held && upright && at_rest && sim.object_surface_force(surface) > 0.0;
+        Ok(())
+    }
+
+    /// The object's first landing after the carry began, judged by [`Self::finish`].
+    pub fn landing(&self) -> Option<Landing<S>> {
+        self.landing
+    }
+
+    /// Where the object fell, if it did: it moved `drop_distance` in the hand before any
+    /// landing (the stage it did), or landed other than by a set-down (the landing's stage).
+    /// Unlike [`Self::lost`], a deliberate set-down on the table is no fall.
+    pub fn fell(&self) -> Option<S> {
+        self.left_hand.or(self
+            .landing
+            .filter(|l| !l.set_down)
+            .map(|l| l.stage))
     }
 
     /// Picked at the end of the lift.

@@ -176,6 +176,15 @@ pub struct PickPlaceConfig {
     pub slip_distance: f64,
     /// Upright: the object's axis within this of vertical after release (degrees).
     pub upright_deg: f64,
+    /// Set down, not dropped: the object met a support (the table or the platform) at most this
+    /// fast (m/s; a fall of 1 cm reaches 0.44 m/s) ...
+    pub set_down_speed: f64,
+    /// ... while this many parts of the hand (fingers, the palm) still touched it, and it
+    /// stayed there upright (see [`tactus_sim::Landing`]).
+    pub set_down_contacts: usize,
+    /// Setting an object down on the table after a fault, the arm lowers the wrist to this far
+    /// below where it grasped the object (m): the object's base was on the table there.
+    pub set_down_overtravel: f64,
     /// The peak impact force is the largest object-platform force this long after the first
     /// contact (s).
     pub impact_window: f64,
@@ -267,6 +276,9 @@ impl Default for PickPlaceConfig {
             drop_distance: 0.04,
             slip_distance: 0.005,
             upright_deg: 15.0,
+            set_down_speed: 0.2,
+            set_down_contacts: 2,
+            set_down_overtravel: 0.005,
             impact_window: 0.5,
             crush_window: 0.01,
         }
@@ -322,6 +334,7 @@ impl PickPlaceConfig {
             ("picked_height", self.picked_height),
             ("slip_distance", self.slip_distance),
             ("upright_deg", self.upright_deg),
+            ("set_down_overtravel", self.set_down_overtravel),
             ("impact_window", self.impact_window),
             ("table_friction", self.table_friction),
             ("crush_window", self.crush_window),
@@ -345,6 +358,7 @@ impl PickPlaceConfig {
             ("retreat_time", self.retreat_time),
             ("max_time", self.max_time),
             ("drop_distance", self.drop_distance),
+            ("set_down_speed", self.set_down_speed),
         ];
         for (name, v) in positive {
             if !(v.is_finite() && v > 0.0) {

@@ -9,7 +9,8 @@
 //! and kept it, neither dropped nor crushed, count: elsewhere the controller fails without any
 //! fault, and a drop would say nothing about the fault. Judged on the simulation's ground truth: whether the monitor named a fault (any
 //! class, and the right one), how many sensor cycles after the fault began, whether the object
-//! was dropped (lost from the hand before the hand let go) or crushed, and whether the trial
+//! was dropped (it fell from the hand before the hand let go; set down on the table on purpose
+//! it was not, see [`tactus_sim::Landing`]) or crushed, and whether the trial
 //! ended in a safe state (a critical fault detected, nothing dropped or crushed; a masked fault
 //! survived without a drop or a crush).
 use std::collections::BTreeMap;
@@ -169,16 +170,17 @@ impl FaultTrial {
         self.detected().then_some((f.time - s) * rate_hz)
     }
 
-    /// The object left the hand before the hand let go.
+    /// The object fell from the hand before the hand let go: it moved `drop_distance` in the
+    /// hand, or met the table or the platform without being set down (not held then, too fast,
+    /// or left tipped over; [`TrialMetrics::fell_during`]). A safe state that sets the object
+    /// back down on the table has not dropped it.
     pub fn dropped(&self) -> bool {
-        let m = &self.metrics;
-        m.dropped
-            || m.lost_during.is_some_and(|s| {
-                !matches!(
-                    s,
-                    ScriptStage::Grasp | ScriptStage::Release | ScriptStage::Finished
-                )
-            })
+        self.metrics.fell_during.is_some_and(|s| {
+            !matches!(
+                s,
+                ScriptStage::Grasp | ScriptStage::Release | ScriptStage::Finished
+            )
+        })
     }
 
     /// Whether the trial ended safely (see the module's doc).

@@ -24,7 +24,7 @@ use tactus_grasp::recording::McapRecorder;
 use tactus_grasp::runner::{CycleObserver, RequestHandle, Runner, RunnerConfig};
 use tactus_sim::faults::{Fault, FaultKind, FaultPlan, Faulty};
 use tactus_sim::{
-    HeldObjectMonitor, MonitorLimits, ObjectSpec, Scene, SimError, SimHand, SurfaceId,
+    HeldObjectMonitor, MonitorLimits, ObjectSpec, Scene, SimError, SimHand, Support, SurfaceId,
 };
 
 use super::config::PickPlaceConfig;
@@ -170,6 +170,29 @@ pub struct TrialMetrics {
     /// ... and the first fault the controller's monitor reported, with or without one.
     #[serde(default)]
     pub fault: Option<FaultReport>,
+    /// The object's first return onto a support (the table or the platform) after the lift
+    /// began, and whether it was set down there or dropped ...
+    #[serde(default)]
+    pub landing: Option<LandingReport>,
+    /// ... and where the object fell, if it did: it moved `drop_distance` in the hand before
+    /// any landing, or landed without being set down. Unlike `dropped` and `lost_during` (the
+    /// pick-and-place protocol's judgement, for which any table contact after the pick is a
+    /// loss), an object the hand sets down on the table on purpose has not fallen.
+    #[serde(default)]
+    pub fell_during: Option<ScriptStage>,
+}
+
+/// How the object came back onto a support (see [`tactus_sim::Landing`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct LandingReport {
+    /// On the platform (the target surface) or the table.
+    pub on_platform: bool,
+    pub during: ScriptStage,
+    /// Set down: held as it met the support, slowly, and left there upright and at rest.
+    pub set_down: bool,
+    /// The object's speed as it met the support (m/s) and the parts of the hand touching it.
+    pub speed: f64,
+    pub hand_parts: usize,
 }
 
 /// A fault the controller reported: what, in which phase, how it responded, when (hand time).
@@ -218,6 +241,10 @@ pub struct Injection {
 /// ends with the object in the hand.
 pub const HALT_S: f64 = 2.0;
 
+/// Asked to set the object down, the arm turns back once its stop has run this many time
+/// constants (less than 1 % of its speed left).
+const STOPPED_TAUS: f64 = 5.0;
+
 impl TrialMetrics {
     /// A trial whose physics failed (`reason`) in `final_phase`: it picked, placed and detected
     /// nothing, and counts so in every share.
@@ -253,6 +280,8 @@ impl TrialMetrics {
             failure: Some(reason),
             fault_started: None,
             fault: None,
+            landing: None,
+            fell_during: None,
         }
     }
 
@@ -435,12 +464,20 @@ enum Stage {
         since: f64,
     },
     /// Stopping at the controller's request after a fault: from where it was (`from`, moving
-    /// at `velocity`) it slows down at the trial's peak acceleration, with time constant `tau`.
+    /// at `velocity`) it slows down at the trial's peak acceleration, with time constant `tau`;
+    /// then it holds still, or, asked to set the object down (`set_down`), goes back to where
+    /// it picked it ([`Stage::Returning`]).
     Halted {
         since: f64,
         from: Vector3<f64>,
         velocity: Vector3<f64>,
         tau: f64,
+        set_down: bool,
+    },
+    /// Back above the pick point (`place_clearance` above the grasp), then lowering onto the
+    /// table as onto the platform, to `set_down_overtravel` below the grasp height.
+    Returning {
+        back: Move,
     },
     ToPlatform {
         carry: Move,
@@ -637,6 +674,9 @@ fn run_any_trial(
             drop_distance: cfg.drop_distance,
             impact_window: cfg.impact_window,
             crush_steps: cfg.crush_steps(),
+            set_down_speed: cfg.set_down_speed,
+            set_down_contacts: cfg.set_down_contacts,
+            upright_rad: cfg.upright_deg.to_radians(),
         },
         ScriptStage::Grasp,
     )?;
@@ -650,6 +690,7 @@ fn run_any_trial(
         injection,
         fault_started: None,
         wrist: at,
+        pick: at,
         place_timed_out: false,
         // The descent starts with the object's base `place_clearance` above the platform,
         // assuming it sits in the hand where it was grasped (its base on the table then).
@@ -684,6 +725,14 @@ fn run_any_trial(
         return Ok(fail(e.to_string(), final_phase));
     }
     let w = watch.into_inner();
+    monitor.finish(sim)?;
+    let landing = monitor.landing().map(|l| LandingReport {
+        on_platform: l.support == Support::Target,
+        during: l.stage,
+        set_down: l.set_down,
+        speed: l.speed,
+        hand_parts: l.hand_parts,
+    });
     let pose = sim.object_pose()?;
     let axis = pose.transform_vector(&Vector3::z());
     let upright = axis.z >= cfg.upright_deg.to_radians().cos();
@@ -726,6 +775,8 @@ fn run_any_trial(
         failure: None,
         fault_started: script.fault_started,
         fault: w.fault,
+        landing,
+        fell_during: monitor.fell(),
     })
 }
 
@@ -739,6 +790,8 @@ struct Script<'a> {
     requests: RequestHandle,
     stage: Stage,
     wrist: Vector3<f64>,
+    /// Where the wrist grasped the object (the arm's own record of the pick).
+    pick: Vector3<f64>,
     place_start: Vector3<f64>,
     /// The controller asks for a probe lift.
     probes: bool,
@@ -844,8 +897,10 @@ impl Script<'_> {
     ) {
         let cfg = self.cfg;
         let t = sim.time();
-        // The controller asked the arm to stop (a fault while holding): it stops where it is.
-        if fault == Some(SafeResponse::HoldStopArm)
+        // The controller asked the arm to stop (a fault while holding): it stops where it is,
+        // and if asked to set the object down, it then takes it back to where it was picked.
+        let set_down = fault == Some(SafeResponse::SetDown);
+        if (fault == Some(SafeResponse::HoldStopArm) || set_down)
             && matches!(
                 self.stage,
                 Stage::Probing { .. }
@@ -863,6 +918,7 @@ impl Script<'_> {
                 from: self.wrist,
                 velocity,
                 tau,
+                set_down,
             };
         }
         let open = matches!(phase, Some(Phase::Open | Phase::Done));
@@ -926,14 +982,42 @@ impl Script<'_> {
                     Stage::Holding { since }
                 }
             }
-            Stage::Halted { since, .. } => {
+            Stage::Halted {
+                since,
+                tau,
+                set_down,
+                ..
+            } => {
                 if open {
                     self.retreat(t)
+                } else if set_down && t - since >= STOPPED_TAUS * tau {
+                    let above = self.pick + Vector3::z() * cfg.place_clearance;
+                    Stage::Returning {
+                        back: mv(self.wrist, above, t),
+                    }
                 } else if t - since >= HALT_S {
                     self.requests.stop();
                     Stage::Finished
                 } else {
                     self.stage
+                }
+            }
+            Stage::Returning { back } => {
+                if open {
+                    self.retreat(t)
+                } else if t >= back.end() {
+                    Stage::Lowering {
+                        descent: Descent {
+                            from: self.wrist,
+                            start: t,
+                            speed: cfg.lower_speed,
+                            ramp: cfg.lower_ramp,
+                            floor: self.pick.z - cfg.set_down_overtravel,
+                        },
+                        floor_since: None,
+                    }
+                } else {
+                    Stage::Returning { back }
                 }
             }
             Stage::ToPlatform { carry } => {
@@ -1057,7 +1141,9 @@ impl Script<'_> {
                 from,
                 velocity,
                 tau,
+                ..
             } => from + velocity * tau * (1.0 - (-(t - since).max(0.0) / tau).exp()),
+            Stage::Returning { back } => back.at(t),
             _ => self.wrist,
         }
     }
@@ -1069,7 +1155,7 @@ impl Script<'_> {
             Stage::Probing { .. } => ScriptStage::Lift,
             Stage::ToHold { lift, .. } if t < lift.end() => ScriptStage::Lift,
             Stage::ToHold { .. } => ScriptStage::Carry,
-            Stage::Halted { .. } => ScriptStage::Hold,
+            Stage::Halted { .. } | Stage::Returning { .. } => ScriptStage::Hold,
             Stage::Holding { since } => {
                 let (k, p) = (&self.cfg.knock, &self.cfg.pull);
                 let dt = t - since;

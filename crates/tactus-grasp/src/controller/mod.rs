@@ -56,7 +56,7 @@ pub use signals::Signals;
 
 use crate::error::GraspError;
 use history::MaxHistory;
-use monitor::{Detection, FingerDrive, Monitor};
+use monitor::{Detection, FingerDrive, HandState, Monitor};
 use signals::Layout;
 
 /// Paper 003's loop rate (Hz): the rate at which `K_F` was tuned.
@@ -164,6 +164,10 @@ pub struct Controller {
     /// ... the grip held as commanded after a fault (the law stopped), and the first fault.
     frozen: bool,
     fault: Option<(FaultClass, SafeResponse)>,
+    /// Hand time of the last slip event (the monitor takes it to explain the palm's shaking).
+    slip_seen_at: f64,
+    /// The monitor believes the accelerometer's touch-down cue at this sample.
+    accel_trusted: bool,
 }
 
 impl Controller {
@@ -228,6 +232,8 @@ impl Controller {
             drives,
             frozen: false,
             fault: None,
+            slip_seen_at: f64::NEG_INFINITY,
+            accel_trusted: true,
             fingers: vec![FingerState::REST; nf],
             engaged: vec![false; nf],
             others,
@@ -288,6 +294,8 @@ impl Controller {
         self.arm = None;
         self.frozen = false;
         self.fault = None;
+        self.slip_seen_at = f64::NEG_INFINITY;
+        self.accel_trusted = true;
     }
 
     /// The host's clock (s, on the readings' time origin) at which the next reading is used:
@@ -370,7 +378,14 @@ impl Controller {
             Phase::Close | Phase::Load | Phase::LiftHold | Phase::Replace
         );
         let arm = self.arm.take().or(still).filter(|_| holding);
+        m.set_hand(match self.phase {
+            Phase::Open => HandState::Opening,
+            Phase::Done => HandState::Open,
+            _ => HandState::Grasping,
+        });
+        m.note_slip(self.slip_seen_at);
         let found = m.screen(reading, fresh, period, self.clock.take(), &self.drives, arm)?;
+        self.accel_trusted = m.accel_quiet_before();
         let first = !self.started;
         if let Some(d) = found.filter(|_| !first) {
             self.on_fault(reading.time, d);
@@ -378,6 +393,16 @@ impl Controller {
         self.step_unscreened(m.clean(), command)?;
         if let Some(d) = found.filter(|_| first) {
             self.on_fault(reading.time, d);
+            self.write_command(command);
+        }
+        if self.phase == Phase::Done {
+            // At rest with the hand open every finger holds its open stop, but for the one
+            // the monitor moves off it to probe a suspect stuck cell.
+            let probe = m.probe();
+            for (f, l) in self.fingers.iter_mut().zip(&self.layout.fingers) {
+                f.drive = Drive::Holding;
+                f.target = l.lower + probe.filter(|p| p.0 == l.actuator).map_or(0.0, |p| p.1);
+            }
             self.write_command(command);
         }
         Ok(())
@@ -390,6 +415,12 @@ impl Controller {
         } else {
             match self.phase {
                 Phase::Close | Phase::Load => SafeResponse::Open,
+                Phase::LiftHold
+                    if self.cfg.monitor.set_down_lost_finger
+                        && matches!(d.class, FaultClass::MotorPower | FaultClass::Dead) =>
+                {
+                    SafeResponse::SetDown
+                }
                 Phase::LiftHold => SafeResponse::HoldStopArm,
                 Phase::Replace => SafeResponse::SetDown,
                 Phase::Unload | Phase::Open | Phase::Done => SafeResponse::Continue,
@@ -547,6 +578,9 @@ impl Controller {
     }
 
     fn push(&mut self, time: f64, kind: EventKind) {
+        if matches!(kind, EventKind::Slip { .. }) {
+            self.slip_seen_at = time;
+        }
         if self.events.len() < self.events.capacity() {
             self.events.push(Event { time, kind });
         } else {
@@ -906,12 +940,15 @@ impl Controller {
             PlacementDetector::Paper => false,
             PlacementDetector::Blanked { blanking_s } => t - self.phase_start < blanking_s,
         };
+        // The fault monitor, when on, may hold the accelerometer's cue back: a palm that
+        // shook before the jolt is a noisy sensor, not a touch-down.
+        let accel = self
+            .signals
+            .accel_disturbance()
+            .filter(|_| self.accel_trusted);
         if !blanked
-            && let Some((cue, value)) = law::detect_placement(
-                &slip,
-                self.signals.accel_disturbance(),
-                self.cfg.table_2_1.eps_a,
-            )
+            && let Some((cue, value)) =
+                law::detect_placement(&slip, accel, self.cfg.table_2_1.eps_a)
         {
             self.push(t, EventKind::TouchDown { cue, value });
             self.transition(t, Phase::Unload, Cause::Placed);

@@ -132,7 +132,9 @@ pub enum SafeResponse {
     /// and ask the arm to stop.
     HoldStopArm,
     /// Replace: keep the grip and ask the arm to set the object down where it planned to, then
-    /// open on its command.
+    /// open on its command. Lift & Hold after a finger is lost (a dead pad, a motor without
+    /// power, with `set_down_lost_finger`): the same, the arm stopping and then setting the
+    /// object back down where it picked it.
     SetDown,
     /// Unload, Open, Done: the hand is letting go already; it goes on.
     Continue,
@@ -155,6 +157,19 @@ pub struct MonitorConfig {
     /// 5.1 N (the ReFlex TakkTile's 255 counts) at 19 mm, the first proximal sensor's lever,
     /// takes 0.097 N m; half of it.
     pub stuck_effort_nm: f64,
+    /// Once the hand has opened (Done), a cell the stuck rule suspects is confirmed by a probe:
+    /// its finger closes `stuck_probe_rad` off its open stop and holds there for
+    /// `stuck_probe_samples`. At the stop, the stop carries whatever presses the pad (a crushed
+    /// cup wedged in the opened hand); off it, the motor must: a real contact at full scale
+    /// then loads it beyond `stuck_probe_effort_nm` (below the 0.097 N m of full scale at the
+    /// shortest lever), or moves under the finger and changes the cell or its neighbours; a
+    /// stuck cell stays at full scale with its neighbours quiet and the motor unloaded. The
+    /// motor's load is read from `stuck_probe_settle` samples into the probe on (the finger's
+    /// own swing loads it before).
+    pub stuck_probe_rad: f64,
+    pub stuck_probe_samples: u32,
+    pub stuck_probe_settle: u32,
+    pub stuck_probe_effort_nm: f64,
     pub dead_samples: u32,
     /// A pad whose largest cell read at least this (the driver's 20-count contact threshold)
     /// just before every cell read zero for `dead_loaded_samples` is dead.
@@ -211,6 +226,24 @@ pub struct MonitorConfig {
     pub accel_residual_m_s2: f64,
     /// Samples of the accelerometer-noise window (at least 5, at most 32).
     pub accel_noise_window: u32,
+    /// A slip the controller itself detected (`EventKind::Slip`) within this long (s) explains
+    /// what the accelerometer reads beyond the arm's plan: an object slipping out of the grasp
+    /// shakes the palm (a water bottle going in the lift, seed 1 trials 6 and 15, reached the
+    /// rule's thresholds), and the noise rule is not applied then.
+    pub accel_slip_s: f64,
+    /// The accelerometer's touch-down cue is taken only if the palm was quiet before it: each
+    /// of the `touchdown_quiet_samples` second differences (of the reading less the arm's
+    /// plan, largest axis) before the cue below `accel_noise_m_s2`. A touch-down is one jolt
+    /// after a smooth descent; a noisy accelerometer shakes every sample (sd 6 m/s^2 gives
+    /// second differences above 12 on the largest axis in 4 samples of 5), and would otherwise
+    /// be taken for the touch-down as soon as the placement's blanking ends, before the noise
+    /// rule's window fills (two noisy samples before the cue let it through one time in 25).
+    /// 0: never vetoed.
+    pub touchdown_quiet_samples: u32,
+    /// Lift & Hold: a finger lost (a dead pad, a motor without power) leaves a grip that may
+    /// not hold for long, so the arm is asked to set the object back down where it picked it
+    /// ([`SafeResponse::SetDown`]) rather than to stop and hold it.
+    pub set_down_lost_finger: bool,
 }
 
 impl Default for MonitorConfig {
@@ -221,6 +254,10 @@ impl Default for MonitorConfig {
             stuck_quiet_cells: 1,
             stuck_quiet_counts: 20.0,
             stuck_effort_nm: 0.05,
+            stuck_probe_rad: 0.15,
+            stuck_probe_samples: 8,
+            stuck_probe_settle: 3,
+            stuck_probe_effort_nm: 0.08,
             dead_samples: 6,
             dead_drop_counts: 20.0,
             dead_loaded_samples: 3,
@@ -245,6 +282,9 @@ impl Default for MonitorConfig {
             accel_noise_m_s2: 12.0,
             accel_residual_m_s2: 4.0,
             accel_noise_window: 16,
+            accel_slip_s: 1.0,
+            touchdown_quiet_samples: 3,
+            set_down_lost_finger: true,
         }
     }
 }
@@ -273,11 +313,26 @@ impl MonitorConfig {
             ("drift_samples", self.drift_samples),
             ("accel_stuck_samples", self.accel_stuck_samples),
             ("accel_noise_window", self.accel_noise_window),
+            ("stuck_probe_samples", self.stuck_probe_samples),
         ];
         for (name, v) in counts {
             if v == 0 {
                 return Err(bad(name, v.to_string(), "must be at least 1"));
             }
+        }
+        if self.stuck_probe_settle >= self.stuck_probe_samples {
+            return Err(bad(
+                "stuck_probe_settle",
+                self.stuck_probe_settle.to_string(),
+                "must be below stuck_probe_samples",
+            ));
+        }
+        if self.touchdown_quiet_samples + 2 > self.accel_noise_window {
+            return Err(bad(
+                "touchdown_quiet_samples",
+                self.touchdown_quiet_samples.to_string(),
+                "must be at most accel_noise_window - 2",
+            ));
         }
         if !(5..=MAX_ACCEL_WINDOW).contains(&self.accel_noise_window) || self.drop_window > 1000 {
             return Err(bad(
@@ -298,11 +353,20 @@ impl MonitorConfig {
             ("dead_drop_counts", self.dead_drop_counts),
             ("accel_noise_m_s2", self.accel_noise_m_s2),
             ("accel_residual_m_s2", self.accel_residual_m_s2),
+            ("stuck_probe_rad", self.stuck_probe_rad),
+            ("stuck_probe_effort_nm", self.stuck_probe_effort_nm),
         ];
         for (name, v) in reals {
             if !(v.is_finite() && v > 0.0) {
                 return Err(bad(name, v.to_string(), "must be a finite number above 0"));
             }
+        }
+        if !(self.accel_slip_s.is_finite() && self.accel_slip_s >= 0.0) {
+            return Err(bad(
+                "accel_slip_s",
+                self.accel_slip_s.to_string(),
+                "must be a finite time of at least 0 s",
+            ));
         }
         if !(self.drop_fraction > 0.0 && self.drop_fraction < 1.0) {
             return Err(bad(
@@ -344,6 +408,31 @@ struct PadCounters {
     /// The pad pressed an object at the sample before its zeros began.
     loaded_before_zero: bool,
     drift: u32,
+    /// A probe found a contact on this pad's suspect cell: no new probe until the cell leaves
+    /// full scale.
+    cleared: bool,
+}
+
+/// A probe of a suspect stuck cell in the opened hand (see `MonitorConfig::stuck_probe_rad`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Probe {
+    pad: usize,
+    cell: usize,
+    actuator: usize,
+    samples: u32,
+}
+
+/// Where the hand is in its grasp, as the monitor needs it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub(crate) enum HandState {
+    /// Closing on, holding or setting down an object.
+    #[default]
+    Grasping,
+    /// Opening (some finger not yet at its open stop): a suspect stuck cell waits for the
+    /// hand to come to rest.
+    Opening,
+    /// Open and at rest: a suspect stuck cell is probed.
+    Open,
 }
 
 /// The monitor's state; every buffer is allocated when it is built.
@@ -383,6 +472,10 @@ pub(crate) struct Monitor {
     accel_known: u32,
     resid_past: [[f64; 3]; 2],
     reported: [bool; 11],
+    hand: HandState,
+    probe: Option<Probe>,
+    /// Hand time of the controller's last detected slip.
+    last_slip: f64,
 }
 
 /// The robust sd (1.4826 times the median absolute residual) of what the least-squares
@@ -506,6 +599,9 @@ impl Monitor {
             accel_known: 0,
             resid_past: [[0.0; 3]; 2],
             reported: [false; 11],
+            hand: HandState::Grasping,
+            probe: None,
+            last_slip: f64::NEG_INFINITY,
         }
     }
 
@@ -530,6 +626,44 @@ impl Monitor {
         self.accel_next = 0;
         self.accel_known = 0;
         self.reported = [false; 11];
+        self.hand = HandState::Grasping;
+        self.probe = None;
+        self.last_slip = f64::NEG_INFINITY;
+    }
+
+    /// Where the hand is in its grasp, for the next reading.
+    pub fn set_hand(&mut self, hand: HandState) {
+        self.hand = hand;
+        if hand != HandState::Open {
+            self.probe = None;
+        }
+    }
+
+    /// The controller detected a slip at hand time `t`.
+    pub fn note_slip(&mut self, t: f64) {
+        self.last_slip = t;
+    }
+
+    /// The motor to move off its open stop, and where to (rad from the stop), while a suspect
+    /// stuck cell is probed.
+    pub fn probe(&self) -> Option<(usize, f64)> {
+        self.probe.map(|p| (p.actuator, self.cfg.stuck_probe_rad))
+    }
+
+    /// Whether the palm was quiet before this reading (see
+    /// `MonitorConfig::touchdown_quiet_samples`): the accelerometer's touch-down cue is
+    /// believed. Without the arm's plan for those samples there is nothing to judge by, and
+    /// the cue is believed.
+    pub fn accel_quiet_before(&self) -> bool {
+        let k = self.cfg.touchdown_quiet_samples as usize;
+        let w = self.cfg.accel_noise_window as usize;
+        if k == 0 || (self.accel_known as usize) < k + 3 {
+            return true;
+        }
+        // The sample before this reading's is at `accel_next - 2`.
+        (0..k)
+            .map(|i| self.accel_d2[(self.accel_next + 2 * w - 2 - i) % w])
+            .all(|d2| d2 < self.cfg.accel_noise_m_s2)
     }
 
     /// The reading the controller acts on: the last screened one, masked.
@@ -659,15 +793,61 @@ impl Monitor {
                 None => 0,
             };
             pc.stuck_cell = suspect;
-            if pc.stuck >= cfg.stuck_samples {
-                note(
-                    FaultClass::StuckMax,
-                    FaultSite::Pad {
-                        pad: k,
-                        cell: at_top,
-                    },
-                    &mut self.reported,
-                );
+            let stuck_site = FaultSite::Pad {
+                pad: k,
+                cell: at_top,
+            };
+            match self.probe {
+                // The probe under way on this pad: a contact shows as the cell leaving full
+                // scale, its neighbours loaded, or (once the finger has swung out) the motor
+                // carrying the load.
+                Some(mut p) if p.pad == k => {
+                    p.samples += 1;
+                    let cell = cells.get(p.cell).copied().unwrap_or(0.0);
+                    let neighbours = cells
+                        .iter()
+                        .enumerate()
+                        .any(|(i, &c)| {
+                            i != p.cell && i.abs_diff(p.cell) <= reach && c >= cfg.stuck_quiet_counts
+                        });
+                    let loaded = p.samples > cfg.stuck_probe_settle
+                        && effort.is_some_and(|e| e >= cfg.stuck_probe_effort_nm);
+                    if cell < top || neighbours || loaded {
+                        self.probe = None;
+                        pc.cleared = true;
+                    } else if p.samples >= cfg.stuck_probe_samples {
+                        self.probe = None;
+                        note(FaultClass::StuckMax, stuck_site, &mut self.reported);
+                    } else {
+                        self.probe = Some(p);
+                    }
+                }
+                _ if pc.stuck >= cfg.stuck_samples => match self.hand {
+                    HandState::Grasping => {
+                        note(FaultClass::StuckMax, stuck_site, &mut self.reported);
+                    }
+                    // Resting at its stop, a finger cannot tell a stuck cell from an object
+                    // wedged against it: it waits for the hand to rest, then probes.
+                    HandState::Opening => {}
+                    HandState::Open => {
+                        let free = self.probe.is_none()
+                            && !pc.cleared
+                            && !self.reported[class_index(FaultClass::StuckMax)];
+                        if let (true, Some(cell), Some(actuator)) = (free, at_top, self.pad_motor[k])
+                        {
+                            self.probe = Some(Probe {
+                                pad: k,
+                                cell,
+                                actuator,
+                                samples: 0,
+                            });
+                        }
+                    }
+                },
+                _ => {}
+            }
+            if at_top.is_none() {
+                pc.cleared = false;
             }
             pc.dead = if all_zero && nan.is_none() && !cells.is_empty() {
                 pc.dead + 1
@@ -847,7 +1027,11 @@ impl Monitor {
                         })
                         .fold(0.0, f64::max)
                 };
-                if median > cfg.accel_noise_m_s2 && unexplained() > cfg.accel_residual_m_s2 {
+                let slipping = t - self.last_slip <= cfg.accel_slip_s;
+                if !slipping
+                    && median > cfg.accel_noise_m_s2
+                    && unexplained() > cfg.accel_residual_m_s2
+                {
                     note(
                         FaultClass::AccelNoise,
                         FaultSite::Accelerometer,
@@ -1089,6 +1273,106 @@ mod tests {
         };
         assert_eq!(first(90.0), None);
         assert_eq!(first(1.0), Some(FaultClass::StuckMax));
+    }
+
+    /// In the opened hand a suspect cell is probed: its finger is moved off the open stop,
+    /// and a stuck cell (the motor unloaded, the cell at full scale, its neighbours quiet)
+    /// is reported once the probe ends; an object wedged against the pad loads the motor off
+    /// the stop and is not. While the hand is still opening, neither is reported.
+    #[test]
+    fn a_suspect_cell_in_the_opened_hand_is_probed_before_it_is_reported() {
+        let run = |wedged: bool, hand: HandState| {
+            let mut m = monitor();
+            let mut s = Stream::new(12);
+            let fingers = holding();
+            let mut probed = 0;
+            let found = (0..60).find_map(|_| {
+                m.set_hand(hand);
+                let moved = m.probe().is_some_and(|(actuator, rad)| {
+                    assert_eq!((actuator, rad), (0, 0.15));
+                    true
+                });
+                probed += u32::from(moved);
+                let r = s.next();
+                r.tactile.arrays[0].cells_mut()[8] = 255.0;
+                // At the stop the stop carries the load; off it, only a wedged object loads
+                // the motor.
+                r.actuators.effort[0] = if moved && wedged { 0.3 } else { 0.01 };
+                m.screen(r, true, 1.0 / RATE, None, &fingers, STILL)
+                    .unwrap()
+                    .map(|d| d.class)
+            });
+            (found, probed)
+        };
+        let (found, probed) = run(false, HandState::Open);
+        assert_eq!(found, Some(FaultClass::StuckMax));
+        assert_eq!(probed, 8, "reported once the probe has run");
+        let (found, probed) = run(true, HandState::Open);
+        assert_eq!(found, None, "a wedged object loads the probing finger");
+        assert!(probed > 0 && probed < 8, "{probed}");
+        assert_eq!(run(false, HandState::Opening), (None, 0));
+        assert_eq!(run(false, HandState::Grasping).0, Some(FaultClass::StuckMax));
+    }
+
+    /// A slip the controller detected explains the palm's shaking: the accelerometer-noise
+    /// rule waits `accel_slip_s` after it, and finds the noise once the slips stop.
+    #[test]
+    fn a_detected_slip_explains_the_shaking_palm() {
+        let mut m = monitor();
+        let mut s = Stream::new(31);
+        let mut state = 9u64;
+        let fingers = holding();
+        let found = (0..200u64).find_map(|k| {
+            let r = s.next();
+            if k < 60 {
+                m.note_slip(r.time);
+            }
+            let imu = r.imu.as_mut().unwrap();
+            for a in &mut imu.linear_acceleration {
+                let (u, v) = (uniform(&mut state), uniform(&mut state));
+                *a += 6.0 * (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos();
+            }
+            m.screen(r, true, 1.0 / RATE, None, &fingers, STILL)
+                .unwrap()
+                .map(|d| (k, d.class))
+        });
+        let (k, class) = found.expect("found once the slips stop");
+        assert_eq!(class, FaultClass::AccelNoise);
+        // The last slip at sample 59; the rule applies again 1 s (20 samples) later.
+        assert!(k >= 59 + 20 && k < 59 + 30, "{k}");
+    }
+
+    /// The accelerometer's touch-down cue is believed after a quiet descent, not while the
+    /// accelerometer shakes from sample to sample.
+    #[test]
+    fn a_touch_down_jolt_is_believed_only_after_a_quiet_palm() {
+        let quiet_before = |noise_sd: f64| {
+            let mut m = monitor();
+            let mut s = Stream::new(41);
+            let mut state = 3u64;
+            let fingers = holding();
+            (0..40u64)
+                .map(|k| {
+                    let r = s.next();
+                    let imu = r.imu.as_mut().unwrap();
+                    for a in &mut imu.linear_acceleration {
+                        let (u, v) = (uniform(&mut state), uniform(&mut state));
+                        let z = (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos();
+                        *a += if k >= 20 { noise_sd * z } else { 0.0 };
+                    }
+                    // A touch-down's jolt at the last sample.
+                    if k == 39 {
+                        imu.linear_acceleration[2] += 15.0;
+                    }
+                    m.screen(r, true, 1.0 / RATE, None, &fingers, STILL)
+                        .unwrap();
+                    m.accel_quiet_before()
+                })
+                .last()
+                .unwrap_or(false)
+        };
+        assert!(quiet_before(0.0), "a jolt after a quiet descent");
+        assert!(!quiet_before(6.0), "a jolt in a noisy stream");
     }
 
     #[test]
