@@ -76,3 +76,25 @@ fn without_the_monitor_a_nan_is_an_error_not_a_number_in_the_law() {
     let e = trial(FaultKind::Nan { pad: 2 }, InjectAt::LiftHold, false).unwrap_err();
     assert!(e.to_string().contains("tactile pad 2"), "{e}");
 }
+
+/// A finger whose motor loses power as the arm lifts leaves a grip that may not hold: the
+/// controller keeps what it has and asks the arm to set the can back down where it picked it.
+/// The arm stops, goes back and lowers it onto the table; the ground truth tells that set-down
+/// from a drop.
+#[test]
+fn a_finger_lost_while_lifting_sets_the_object_back_down_where_it_was_picked() {
+    let m = trial(
+        FaultKind::MotorPowerLoss { actuator: 0 },
+        InjectAt::LiftHold,
+        true,
+    )
+    .unwrap();
+    let f = m.fault.expect("the motor was reported");
+    assert_eq!(f.class, FaultClass::MotorPower, "{m:?}");
+    assert_eq!(f.response, SafeResponse::SetDown, "{m:?}");
+    assert_eq!(f.phase, Phase::LiftHold);
+    let l = m.landing.expect("back on a support");
+    assert!(!l.on_platform, "set down on the table: {m:?}");
+    assert!(l.set_down && m.fell_during.is_none(), "{m:?}");
+    assert!(!m.crushed && m.upright, "{m:?}");
+}

@@ -7,9 +7,10 @@
 //! script, when the carry starts and ends, when the lift is over); the monitor keeps, for each
 //! judgement, the stage it happened in.
 //!
-//! Once the carry has begun and the object has left every support, its next contact with the
-//! table or the target surface is its landing ([`Landing`]), judged a deliberate set-down or a
-//! drop: a hand that sets an object down still holds it as it meets the support (two or more
+//! Once the carry has begun and the object has left every support (lifted
+//! [`MonitorLimits::clearance`] off the table), its next contact with the table or the target
+//! surface is its landing ([`Landing`]), judged a deliberate set-down or a drop (a held object
+//! that only brushes a support and is carried on has not landed): a hand that sets an object down still holds it as it meets the support (two or more
 //! parts of the hand touch it) and moves it slowly (at most [`MonitorLimits::set_down_speed`];
 //! a fall of 1 cm already reaches 0.44 m/s), and the object then stays there, upright and at
 //! rest. An object that meets the support with nothing holding it, or fast, or that ends
@@ -38,8 +39,11 @@ pub struct MonitorLimits {
     /// ... while at least this many parts of the hand (fingers, the palm) touched it.
     pub set_down_contacts: usize,
     /// ... and the object ends on that support with its axis within this of vertical (rad)
-    /// and moving at most `set_down_speed / 10`.
+    /// and moving at most `set_down_speed / 10`. Only an object lifted this far (m) off the
+    /// table and touching no support has left them: a can that slides in the fingers as the
+    /// lift begins rises off the table and back onto it.
     pub upright_rad: f64,
+    pub clearance: f64,
 }
 
 /// The support an object landed on.
@@ -53,6 +57,9 @@ pub enum Support {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Landing<S> {
     pub support: Support,
+    /// Height of the object's origin then (m): carried `clearance` above it again, a held
+    /// object has only brushed the support (contacts flicker on and off as it settles).
+    pub z: f64,
     /// Simulation time (s) and the protocol's stage then.
     pub time: f64,
     pub stage: S,
@@ -246,6 +253,18 @@ impl<S: Copy> HeldObjectMonitor<S> {
             self.peak_impact = self.peak_impact.max(on_target);
         }
         let on_table = sim.object_surface_force(SurfaceId::Table);
+        // A held object that touches a support and is carried off it again was not set down
+        // there; one that met a support with nothing holding it was dropped, whatever follows.
+        let z = object.position().z;
+        let clear = z - self.start_z >= self.limits.clearance;
+        let touching = on_table > 0.0 || on_target > 0.0;
+        if !touching
+            && self
+                .landing
+                .is_some_and(|l| l.held && z - l.z >= self.limits.clearance)
+        {
+            self.landing = None;
+        }
         if self.reference.is_some() && self.landing.is_none() {
             let support = if on_target > 0.0 && self.target != SurfaceId::Table {
                 Some(Support::Target)
@@ -255,7 +274,8 @@ impl<S: Copy> HeldObjectMonitor<S> {
                 None
             };
             match support {
-                None => self.airborne = true,
+                None if clear => self.airborne = true,
+                None => {}
                 Some(support) if self.airborne => {
                     let hand_parts = self.fingers.iter().filter(|&&f| f > 0.0).count();
                     let speed = sim.object_velocity()?.norm();
@@ -263,6 +283,7 @@ impl<S: Copy> HeldObjectMonitor<S> {
                         && speed <= self.limits.set_down_speed;
                     self.landing = Some(Landing {
                         support,
+                        z,
                         time: t,
                         stage: self.stage,
                         hand_parts,
@@ -325,10 +346,8 @@ impl<S: Copy> HeldObjectMonitor<S> {
     /// landing (the stage it did), or landed other than by a set-down (the landing's stage).
     /// Unlike [`Self::lost`], a deliberate set-down on the table is no fall.
     pub fn fell(&self) -> Option<S> {
-        self.left_hand.or(self
-            .landing
-            .filter(|l| !l.set_down)
-            .map(|l| l.stage))
+        self.left_hand
+            .or(self.landing.filter(|l| !l.set_down).map(|l| l.stage))
     }
 
     /// Picked at the end of the lift.

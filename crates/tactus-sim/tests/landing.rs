@@ -15,6 +15,7 @@ const LIMITS: MonitorLimits = MonitorLimits {
     set_down_speed: 0.2,
     set_down_contacts: 2,
     upright_rad: 0.26,
+    clearance: 0.01,
 };
 
 fn palm_down(z: f64) -> Pose {
@@ -28,8 +29,12 @@ fn grasped_can() -> (SimHand, HeldObjectMonitor<&'static str>, f64) {
     let catalog = Catalog::default_catalog().unwrap();
     let can = catalog.get("pringles_can").unwrap().clone();
     let z = (can.size().z + 0.024).max(0.145);
-    let scene = Scene::new(HandModel::resolve("reflex2").unwrap(), Some(can.clone()), Default::default())
-        .unwrap();
+    let scene = Scene::new(
+        HandModel::resolve("reflex2").unwrap(),
+        Some(can.clone()),
+        Default::default(),
+    )
+    .unwrap();
     let mut sim = SimHand::new(Arc::new(scene));
     sim.set_object_pose(&can.resting_pose(UnitQuaternion::identity(), 0.0, 0.0, 0.0))
         .unwrap();
@@ -80,7 +85,10 @@ fn a_held_object_lowered_onto_the_table_is_set_down() {
     m.set_stage("lift");
     run(&mut sim, &mut m, 1.0, z, z + 0.05, false);
     m.judge_lift(&sim, 0.03);
-    assert!(m.picked() && m.landing().is_none(), "lifted clear of the table");
+    assert!(
+        m.picked() && m.landing().is_none(),
+        "lifted clear of the table"
+    );
     m.set_stage("lower");
     // Back down to where it was picked and a few millimetres on, as an arm sets down.
     run(&mut sim, &mut m, 1.5, z + 0.05, z - 0.005, false);

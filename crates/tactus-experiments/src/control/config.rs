@@ -182,9 +182,15 @@ pub struct PickPlaceConfig {
     /// ... while this many parts of the hand (fingers, the palm) still touched it, and it
     /// stayed there upright (see [`tactus_sim::Landing`]).
     pub set_down_contacts: usize,
+    /// The object has left every support once it is this far above where it started and
+    /// touches none (m): only then is its next support contact a landing.
+    pub landing_clearance: f64,
     /// Setting an object down on the table after a fault, the arm lowers the wrist to this far
     /// below where it grasped the object (m): the object's base was on the table there.
     pub set_down_overtravel: f64,
+    /// ... unless the palm is pushed this much further above the wrist's target first (m;
+    /// 15 N on the 5000 N/m wrist): the object is on the table.
+    pub set_down_guard: f64,
     /// The peak impact force is the largest object-platform force this long after the first
     /// contact (s).
     pub impact_window: f64,
@@ -279,6 +285,8 @@ impl Default for PickPlaceConfig {
             set_down_speed: 0.2,
             set_down_contacts: 2,
             set_down_overtravel: 0.005,
+            set_down_guard: 0.003,
+            landing_clearance: 0.01,
             impact_window: 0.5,
             crush_window: 0.01,
         }
@@ -359,6 +367,8 @@ impl PickPlaceConfig {
             ("max_time", self.max_time),
             ("drop_distance", self.drop_distance),
             ("set_down_speed", self.set_down_speed),
+            ("landing_clearance", self.landing_clearance),
+            ("set_down_guard", self.set_down_guard),
         ];
         for (name, v) in positive {
             if !(v.is_finite() && v > 0.0) {

@@ -485,6 +485,10 @@ enum Stage {
     Lowering {
         descent: Descent,
         floor_since: Option<f64>,
+        /// Setting down on the table after a fault, the descent is guarded: it stops where the
+        /// palm is pushed `set_down_guard` further above the wrist's target than it was
+        /// (this, m) when the descent began (the arm's own force sensing, as on the approach).
+        guard: Option<f64>,
     },
     /// Still, while the hand unloads and opens.
     Releasing,
@@ -677,6 +681,7 @@ fn run_any_trial(
             set_down_speed: cfg.set_down_speed,
             set_down_contacts: cfg.set_down_contacts,
             upright_rad: cfg.upright_deg.to_radians(),
+            clearance: cfg.landing_clearance,
         },
         ScriptStage::Grasp,
     )?;
@@ -991,9 +996,17 @@ impl Script<'_> {
                 if open {
                     self.retreat(t)
                 } else if set_down && t - since >= STOPPED_TAUS * tau {
+                    // Gently, at the least acceleration the arm is ever given: the grip has
+                    // lost a finger.
                     let above = self.pick + Vector3::z() * cfg.place_clearance;
                     Stage::Returning {
-                        back: mv(self.wrist, above, t),
+                        back: Move::with_peak_accel(
+                            self.wrist,
+                            above,
+                            t,
+                            cfg.peak_accel[0],
+                            cfg.min_move_time,
+                        ),
                     }
                 } else if t - since >= HALT_S {
                     self.requests.stop();
@@ -1015,6 +1028,7 @@ impl Script<'_> {
                             floor: self.pick.z - cfg.set_down_overtravel,
                         },
                         floor_since: None,
+                        guard: Some(sim.palm_pose().position().z - self.wrist.z),
                     }
                 } else {
                     Stage::Returning { back }
@@ -1034,6 +1048,7 @@ impl Script<'_> {
                             floor,
                         },
                         floor_since: None,
+                        guard: None,
                     }
                 } else {
                     Stage::ToPlatform { carry }
@@ -1042,10 +1057,14 @@ impl Script<'_> {
             Stage::Lowering {
                 descent,
                 floor_since,
+                guard,
             } => {
+                let pressed = guard.is_some_and(|g| {
+                    sim.palm_pose().position().z - self.wrist.z - g > cfg.set_down_guard
+                });
                 if !matches!(phase, Some(Phase::Replace | Phase::LiftHold)) {
                     Stage::Releasing
-                } else if descent.at_floor(t) {
+                } else if descent.at_floor(t) || pressed {
                     let since = floor_since.unwrap_or(t);
                     if t - since >= cfg.place_timeout {
                         self.place_timed_out = true;
@@ -1059,12 +1078,14 @@ impl Script<'_> {
                                 ..descent
                             },
                             floor_since: Some(since),
+                            guard,
                         }
                     }
                 } else {
                     Stage::Lowering {
                         descent,
                         floor_since,
+                        guard,
                     }
                 }
             }

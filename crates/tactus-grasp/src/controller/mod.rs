@@ -379,9 +379,9 @@ impl Controller {
         );
         let arm = self.arm.take().or(still).filter(|_| holding);
         m.set_hand(match self.phase {
-            Phase::Open => HandState::Opening,
+            Phase::Close | Phase::Load => HandState::Grasping,
             Phase::Done => HandState::Open,
-            _ => HandState::Grasping,
+            _ => HandState::Opening,
         });
         m.note_slip(self.slip_seen_at);
         let found = m.screen(reading, fresh, period, self.clock.take(), &self.drives, arm)?;

@@ -8,7 +8,7 @@
 //!
 //! | class | rule | cycles to detect |
 //! |---|---|---|
-//! | stuck at maximum | one cell at full scale for `stuck_samples` in a row while its finger's motor, closing or holding (not unloading, while a deformed object springs back), carries less than `stuck_effort_nm`, the cells within `stuck_quiet_cells` of it below `stuck_quiet_counts` (a crushed cup's rim wedged against a pad saturates two sensors side by side, a stuck sensor one): full scale on one cell needs a finger torque of full-scale force times the shortest lever (so a cell that sticks while the finger squeezes is found only once the finger's load falls) | `stuck_samples` |
+//! | stuck at maximum | one cell at full scale for `stuck_samples` in a row while its finger's motor, closing or holding (not unloading, while a deformed object springs back), carries less than `stuck_effort_nm`, the cells within `stuck_quiet_cells` of it below `stuck_quiet_counts` (a crushed cup's rim wedged against a pad saturates two sensors side by side, a stuck sensor one): full scale on one cell needs a finger torque of full-scale force times the shortest lever (so a cell that sticks while the finger squeezes is found only once the finger's load falls). Reported at once while the hand closes and loads; from the lift on, a crushed object wedged in the hand can press a pad to full scale with its motor unloaded, so the suspect waits for the hand to rest open and is then probed: its finger moves `stuck_probe_rad` off the open stop, where only a real contact loads the motor beyond `stuck_probe_effort_nm` or changes the cell or its neighbours | `stuck_samples` (closing); `stuck_samples` + `stuck_probe_samples` once the hand rests open |
 //! | dead sensor | every cell of a pad reads exactly zero: a live TakkTile's noise (1 count sd) leaves a 14-cell pad all zero in one sample in 200; sooner if the pad pressed an object (`dead_drop_counts`) just before its zeros began | `dead_samples` (`dead_loaded_samples` under load) |
 //! | motor power | a finger held in position `power_gap_rad` from its target, or driven in velocity and not moving, while its motor reports under `power_effort_nm` of load | `power_samples` |
 //! | dropped samples | over the last `drop_window` samples, more than `drop_fraction` of the expected ones did not arrive | `drop_window` at most |
@@ -18,7 +18,12 @@
 //! | delay | the newest reading is older than `max_age_s` on the host clock | `delay_samples` |
 //! | drift | every cell of a pad at least `drift_floor_counts`: a contact presses a few of a pad's cells, a barometer's offset drift lifts them all | `drift_samples` |
 //! | accelerometer stuck | the acceleration repeats exactly (each axis) | `accel_stuck_samples` |
-//! | accelerometer noise | while the hand holds the object (Close to Replace) and the arm's planned acceleration of the palm is known (`Controller::set_arm_acceleration`; without it, assumed none in Close and Load, where the arm holds still), over the last `accel_noise_window` samples of the reading less that plan both: the median of the largest second difference of the three axes exceeds `accel_noise_m_s2` (white noise of sd s has it near 3 s; a finger's impact on the object is one large difference, which the median ignores), and on some axis what a second-order linear predictor fitted to the window cannot predict has a robust sd (1.4826 times the median absolute residual) above `accel_residual_m_s2` (the palm's vibrations are predicted: a sinusoid at any frequency obeys `x_t = 2 cos(w) x_{t-1} - x_{t-2}`; white noise of sd s leaves about s) | `accel_noise_window` |
+//! | accelerometer noise | while the hand holds the object (Close to Replace) and the arm's planned acceleration of the palm is known (`Controller::set_arm_acceleration`; without it, assumed none in Close and Load, where the arm holds still), over the last `accel_noise_window` samples of the reading less that plan both: the median of the largest second difference of the three axes exceeds `accel_noise_m_s2` (white noise of sd s has it near 3 s; a finger's impact on the object is one large difference, which the median ignores), and on some axis what a second-order linear predictor fitted to the window cannot predict has a robust sd (1.4826 times the median absolute residual) above `accel_residual_m_s2` (the palm's vibrations are predicted: a sinusoid at any frequency obeys `x_t = 2 cos(w) x_{t-1} - x_{t-2}`; white noise of sd s leaves about s); not while a slip the controller detected within `accel_slip_s` explains the shaking (an object slipping out of the grasp) | `accel_noise_window` |
+//!
+//! The monitor also vouches for the accelerometer's touch-down cue while placing
+//! (`Monitor::accel_quiet_before`): the cue is taken only after `touchdown_quiet_samples`
+//! quiet samples, so a noisy accelerometer is not taken for the touch-down before its own rule
+//! has had the samples to find it.
 //!
 //! A real arm's controller knows the acceleration it commands the palm to (the second
 //! derivative of the path it plans), so the accelerometer-noise rule judges what the plan
@@ -425,11 +430,14 @@ struct Probe {
 /// Where the hand is in its grasp, as the monitor needs it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub(crate) enum HandState {
-    /// Closing on, holding or setting down an object.
+    /// Closing on an object and loading it: a finger presses only as hard as its motor
+    /// drives it, and a suspect stuck cell is reported.
     #[default]
     Grasping,
-    /// Opening (some finger not yet at its open stop): a suspect stuck cell waits for the
-    /// hand to come to rest.
+    /// Holding, setting down, unloading or opening: a crushed object wedged in the hand
+    /// presses a pad as hard as it springs back, whatever the motor carries, so a suspect
+    /// stuck cell waits for the hand to come to rest open (a cell stuck under a squeezing
+    /// finger is found only then anyway).
     Opening,
     /// Open and at rest: a suspect stuck cell is probed.
     Open,
@@ -804,12 +812,9 @@ impl Monitor {
                 Some(mut p) if p.pad == k => {
                     p.samples += 1;
                     let cell = cells.get(p.cell).copied().unwrap_or(0.0);
-                    let neighbours = cells
-                        .iter()
-                        .enumerate()
-                        .any(|(i, &c)| {
-                            i != p.cell && i.abs_diff(p.cell) <= reach && c >= cfg.stuck_quiet_counts
-                        });
+                    let neighbours = cells.iter().enumerate().any(|(i, &c)| {
+                        i != p.cell && i.abs_diff(p.cell) <= reach && c >= cfg.stuck_quiet_counts
+                    });
                     let loaded = p.samples > cfg.stuck_probe_settle
                         && effort.is_some_and(|e| e >= cfg.stuck_probe_effort_nm);
                     if cell < top || neighbours || loaded {
@@ -833,7 +838,8 @@ impl Monitor {
                         let free = self.probe.is_none()
                             && !pc.cleared
                             && !self.reported[class_index(FaultClass::StuckMax)];
-                        if let (true, Some(cell), Some(actuator)) = (free, at_top, self.pad_motor[k])
+                        if let (true, Some(cell), Some(actuator)) =
+                            (free, at_top, self.pad_motor[k])
                         {
                             self.probe = Some(Probe {
                                 pad: k,
@@ -1311,7 +1317,10 @@ mod tests {
         assert_eq!(found, None, "a wedged object loads the probing finger");
         assert!(probed > 0 && probed < 8, "{probed}");
         assert_eq!(run(false, HandState::Opening), (None, 0));
-        assert_eq!(run(false, HandState::Grasping).0, Some(FaultClass::StuckMax));
+        assert_eq!(
+            run(false, HandState::Grasping).0,
+            Some(FaultClass::StuckMax)
+        );
     }
 
     /// A slip the controller detected explains the palm's shaking: the accelerometer-noise
