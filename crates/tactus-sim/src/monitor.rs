@@ -39,7 +39,8 @@ pub struct MonitorLimits {
     /// ... while at least this many parts of the hand (fingers, the palm) touched it.
     pub set_down_contacts: usize,
     /// ... and the object ends on that support with its axis within this of vertical (rad)
-    /// and moving at most `set_down_speed / 10`. Only an object lifted this far (m) off the
+    /// and moving at most `set_down_speed / 2` (a can resting on the platform still rocks at a
+    /// few cm/s after the trial's final settling). Only an object lifted this far (m) off the
     /// table and touching no support has left them: a can that slides in the fingers as the
     /// lift begins rises off the table and back onto it.
     pub upright_rad: f64,
@@ -331,7 +332,7 @@ impl<S: Copy> HeldObjectMonitor<S> {
         };
         let axis = sim.object_pose()?.transform_vector(&nalgebra::Vector3::z());
         let upright = axis.z >= self.limits.upright_rad.cos();
-        let at_rest = sim.object_velocity()?.norm() <= 0.1 * self.limits.set_down_speed;
+        let at_rest = sim.object_velocity()?.norm() <= 0.5 * self.limits.set_down_speed;
         landing.set_down =
             landing.held && upright && at_rest && sim.object_surface_force(surface) > 0.0;
         Ok(())

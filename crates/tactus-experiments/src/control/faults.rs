@@ -6,7 +6,8 @@
 //!
 //! A fault begins `after` seconds into its stage of the arm's script and lasts to the end of
 //! the trial. Only trials whose fault-free twin (the same object and draws) picked the object
-//! and kept it, neither dropped nor crushed, count: elsewhere the controller fails without any
+//! and kept it, neither dropped nor crushed, and set it down upright (its landing no fall),
+//! count: elsewhere the controller fails without any
 //! fault, and a drop would say nothing about the fault. Judged on the simulation's ground truth: whether the monitor named a fault (any
 //! class, and the right one), how many sensor cycles after the fault began, whether the object
 //! was dropped (it fell from the hand before the hand let go; set down on the table on purpose
@@ -251,9 +252,15 @@ fn share(n: usize, of: usize) -> f64 {
     if of == 0 { 0.0 } else { n as f64 / of as f64 }
 }
 
-/// Whether a fault-free trial picked the object and kept it.
+/// Whether a fault-free trial picked the object and kept it: by the pick-and-place's
+/// judgement and by the landing's (it did not fall, and set it down upright).
 fn held(t: &TrialMetrics) -> bool {
-    t.failure.is_none() && t.picked && !t.dropped && !t.crushed && t.lost_during.is_none()
+    t.failure.is_none()
+        && t.picked
+        && !t.dropped
+        && !t.crushed
+        && t.lost_during.is_none()
+        && t.fell_during.is_none()
 }
 
 fn row(

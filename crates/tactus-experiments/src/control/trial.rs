@@ -485,9 +485,10 @@ enum Stage {
     Lowering {
         descent: Descent,
         floor_since: Option<f64>,
-        /// Setting down on the table after a fault, the descent is guarded: it stops where the
-        /// palm is pushed `set_down_guard` further above the wrist's target than it was
-        /// (this, m) when the descent began (the arm's own force sensing, as on the approach).
+        /// Setting down after a fault (on the table, or on the platform once the controller
+        /// has asked for it while placing), the descent is guarded: it stops where the palm is
+        /// pushed `set_down_guard` further above the wrist's target than it was (this, m) when
+        /// the guard began (the arm's own force sensing, as on the approach).
         guard: Option<f64>,
     },
     /// Still, while the hand unloads and opens.
@@ -1059,6 +1060,12 @@ impl Script<'_> {
                 floor_since,
                 guard,
             } => {
+                // Asked to set the object down after a fault, the arm guards its descent from
+                // then on: the hand no longer reports the touch-down.
+                let guard = guard.or_else(|| {
+                    (fault == Some(SafeResponse::SetDown))
+                        .then(|| sim.palm_pose().position().z - self.wrist.z)
+                });
                 let pressed = guard.is_some_and(|g| {
                     sim.palm_pose().position().z - self.wrist.z - g > cfg.set_down_guard
                 });
