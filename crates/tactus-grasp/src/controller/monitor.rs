@@ -1348,7 +1348,7 @@ mod tests {
         let (k, class) = found.expect("found once the slips stop");
         assert_eq!(class, FaultClass::AccelNoise);
         // The last slip at sample 59; the rule applies again 1 s (20 samples) later.
-        assert!(k >= 59 + 20 && k < 59 + 30, "{k}");
+        assert!((59 + 20..59 + 30).contains(&k), "{k}");
     }
 
     /// The accelerometer's touch-down cue is believed after a quiet descent, not while the
