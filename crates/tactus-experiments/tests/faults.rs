@@ -2,7 +2,7 @@
 //! otherwise completes (trial 0 of `tactus control table --seed 3` on the crisps can): the
 //! monitor names each, and the controller goes to the safe state of the phase.
 use tactus_experiments::control::trial::{InjectAt, Injection, run_faulty_trial};
-use tactus_experiments::control::{self, ControllerKind, PickPlaceConfig, TrialSetup};
+use tactus_experiments::control::{self, ControllerKind, PickPlaceConfig, ScriptStage, TrialSetup};
 use tactus_grasp::controller::{FaultClass, Phase, SafeResponse};
 use tactus_sim::Catalog;
 use tactus_sim::faults::FaultKind;
@@ -75,4 +75,30 @@ fn a_fault_while_closing_opens_the_hand_and_a_fault_while_placing_sets_down() {
 fn without_the_monitor_a_nan_is_an_error_not_a_number_in_the_law() {
     let e = trial(FaultKind::Nan { pad: 2 }, InjectAt::LiftHold, false).unwrap_err();
     assert!(e.to_string().contains("tactile pad 2"), "{e}");
+}
+
+/// A finger whose motor loses power as the arm lifts leaves a grip that may not hold: the
+/// controller keeps what it has and asks the arm to set the can back down where it picked it,
+/// and the arm stops to go back. On this trial the two fingers left do not hold the can as the
+/// arm stops: it falls onto the table from the hand, after the report, and the ground truth
+/// calls that a drop, not a set-down.
+#[test]
+fn a_finger_lost_while_lifting_asks_the_arm_to_set_the_object_down() {
+    let m = trial(
+        FaultKind::MotorPowerLoss { actuator: 0 },
+        InjectAt::LiftHold,
+        true,
+    )
+    .unwrap();
+    let f = m.fault.expect("the motor was reported");
+    assert_eq!(f.class, FaultClass::MotorPower, "{m:?}");
+    assert_eq!(f.response, SafeResponse::SetDown, "{m:?}");
+    assert_eq!(f.phase, Phase::LiftHold);
+    let l = m.landing.expect("back on a support");
+    assert!(!l.on_platform && l.during == ScriptStage::Hold, "{m:?}");
+    assert!(
+        !l.set_down && l.hand_parts == 0,
+        "fell from the hand: {m:?}"
+    );
+    assert_eq!(m.fell_during, Some(ScriptStage::Hold), "{m:?}");
 }
