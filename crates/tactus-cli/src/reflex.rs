@@ -28,6 +28,11 @@ pub enum Command {
         /// Also collect the two rotational states (beyond the paper).
         #[arg(long)]
         rotation: bool,
+        /// Also lift and pull every placement's grasp (after its readings) and print, per
+        /// state, where the hands ended up, how many fingers touched and how many held: the
+        /// ground truth of the labels.
+        #[arg(long)]
+        judge: bool,
         #[arg(long, default_value = "ability")]
         hand: String,
         /// Experiment configuration (TOML, keys of ReflexConfig); defaults to the paper's.
@@ -90,22 +95,16 @@ pub enum Command {
         /// Tools (default: Table I's).
         #[arg(long, value_delimiter = ',')]
         tools: Vec<String>,
-        /// Offsets (m) probed along each direction.
+        /// Offsets (m) probed along each direction (comma-separated; `--steps=-0.03,0.03`).
         #[arg(
             long,
-            value_delimiter = ',',
-            allow_negative_numbers = true,
+            allow_hyphen_values = true,
             default_value = "-0.03,-0.02,-0.015,-0.01,-0.005,0,0.005,0.01,0.015,0.02,0.03"
         )]
-        steps: Vec<f64>,
+        steps: Numbers,
         /// Turns (degrees) probed about the approach axis.
-        #[arg(
-            long,
-            value_delimiter = ',',
-            allow_negative_numbers = true,
-            default_value = "-20,-10,-5,5,10,20"
-        )]
-        turns: Vec<f64>,
+        #[arg(long, allow_hyphen_values = true, default_value = "-20,-10,-5,5,10,20")]
+        turns: Numbers,
         #[arg(long, default_value = "ability")]
         hand: String,
         #[arg(long)]
@@ -124,6 +123,10 @@ pub enum Command {
         trials: usize,
         #[arg(long, default_value_t = 1)]
         seed: u64,
+        /// Draw the training placements, their readings and the tools' references from this
+        /// seed instead of SEED (the trials stay SEED's): one seed's model on another's trials.
+        #[arg(long)]
+        train_seed: Option<u64>,
         #[arg(long)]
         out: PathBuf,
         /// Variants to run besides the faithful model: rotational, multi_tool, pressure,
@@ -137,6 +140,27 @@ pub enum Command {
     },
 }
 
+/// A comma-separated list of numbers, negative ones included (`-0.03,0,0.03`): one argument,
+/// so a leading minus is not taken for an option.
+#[derive(Debug, Clone)]
+pub struct Numbers(Vec<f64>);
+
+impl std::str::FromStr for Numbers {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        s.split(',')
+            .map(|v| {
+                v.trim()
+                    .parse::<f64>()
+                    .ok()
+                    .filter(|x| x.is_finite())
+                    .ok_or_else(|| format!("{v:?} is not a finite number"))
+            })
+            .collect::<Result<_, _>>()
+            .map(Numbers)
+    }
+}
+
 /// A collection file: the tool's reference and its labelled readings.
 #[derive(serde::Serialize, serde::Deserialize)]
 struct Collection {
@@ -147,6 +171,9 @@ struct Collection {
     array_names: Vec<String>,
     reference: Vec<f64>,
     readings: Vec<LabelledReading>,
+    /// Ground truth of each placement (analysis only; training ignores it).
+    #[serde(default)]
+    placements: Vec<reflex::PlacementTruth>,
 }
 
 const COLLECTION_KIND: &str = "grasp-reflex-readings";
@@ -171,6 +198,7 @@ pub fn run(c: Command) -> Result<()> {
         Command::Collect {
             tool,
             rotation,
+            judge,
             hand,
             config,
             seed,
@@ -185,7 +213,9 @@ pub fn run(c: Command) -> Result<()> {
             } else {
                 State::PAPER.to_vec()
             };
-            let readings = reflex::collect_tool(&worlds, &cfg, &tool, &states, &reference, seed)?;
+            let c = reflex::collect_tool(&worlds, &cfg, &tool, &states, &reference, seed, judge)?;
+            print_placements(&cfg, &c.placements);
+            let readings = c.readings;
             let spec = &w.scene.spec;
             let coll = Collection {
                 tool: tool.clone(),
@@ -195,6 +225,7 @@ pub fn run(c: Command) -> Result<()> {
                 array_names: spec.tactile.iter().map(|t| t.name.clone()).collect(),
                 reference,
                 readings,
+                placements: c.placements,
             };
             tactus_io::model::save_json(&out, COLLECTION_KIND, 1, &coll)?;
             println!(
@@ -327,6 +358,7 @@ pub fn run(c: Command) -> Result<()> {
             let hand = HandModel::resolve(&hand)?;
             let catalog = Catalog::default_catalog()?;
             let worlds = Worlds::new(&hand, &catalog, &cfg)?;
+            let (steps, turns) = (steps.0, turns.0);
             let points = reflex::region(&worlds, &cfg, &cfg.tools, &steps, &turns, seed)?;
             tactus_io::atomic::write(&out, serde_json::to_string_pretty(&points)?.as_bytes())?;
             print_region(&cfg.tools, &steps, &turns, &points);
@@ -336,6 +368,7 @@ pub fn run(c: Command) -> Result<()> {
         Command::Experiment {
             trials,
             seed,
+            train_seed,
             out,
             variants,
             hand,
@@ -352,7 +385,7 @@ pub fn run(c: Command) -> Result<()> {
             };
             let hand = HandModel::resolve(&hand)?;
             let catalog = Catalog::default_catalog()?;
-            let run = reflex::run(&hand, &catalog, &cfg, &vs, trials, seed)?;
+            let run = reflex::run_seeded(&hand, &catalog, &cfg, &vs, trials, seed, train_seed)?;
             reflex::write(&run, &out).with_context(|| format!("writing {}", out.display()))?;
             print_table(&run.result);
             println!("-> {}", out.join("reflex.json").display());
@@ -361,10 +394,56 @@ pub fn run(c: Command) -> Result<()> {
     }
 }
 
+/// Per state: placements, the mean offset commanded and reached along the state's direction
+/// (cm; for secure ones the largest component), how many touched the tool with a finger, the
+/// mean fingers touching, the draws and, of those judged, how many held the pulls.
+fn print_placements(cfg: &ReflexConfig, ps: &[reflex::PlacementTruth]) {
+    let mut states: Vec<State> = ps.iter().map(|p| p.state).collect();
+    states.dedup();
+    println!(
+        "  {:<14} {:>3} {:>9} {:>9} {:>8} {:>8} {:>6} {:>6}",
+        "state", "n", "cmd cm", "got cm", "touched", "fingers", "draws", "held"
+    );
+    for s in states {
+        let of: Vec<&reflex::PlacementTruth> = ps.iter().filter(|p| p.state == s).collect();
+        let n = of.len() as f64;
+        let along = |v: &[f64; 3]| match s.displacement() {
+            Some((d, _)) if d.iter().any(|x| *x != 0.0) => {
+                (0..3).map(|k| v[k] * d[k].signum()).sum::<f64>()
+            }
+            _ => v.iter().fold(0.0_f64, |m, x| m.max(x.abs())),
+        };
+        let mean =
+            |f: &dyn Fn(&reflex::PlacementTruth) -> f64| of.iter().map(|p| f(p)).sum::<f64>() / n;
+        let judged: Vec<bool> = of.iter().filter_map(|p| p.held).collect();
+        println!(
+            "  {:<14} {:>3} {:>9.1} {:>9.1} {:>8} {:>8.1} {:>6.1} {:>6}",
+            s.name(),
+            of.len(),
+            100.0 * mean(&|p| along(&p.commanded)),
+            100.0 * mean(&|p| along(&p.actual)),
+            of.iter()
+                .filter(|p| p.fingers_touching >= cfg.min_fingers.max(1))
+                .count(),
+            mean(&|p| p.fingers_touching as f64),
+            mean(&|p| p.draws as f64),
+            if judged.is_empty() {
+                "-".to_string()
+            } else {
+                format!("{}/{}", judged.iter().filter(|h| **h).count(), judged.len())
+            },
+        );
+    }
+}
+
 fn print_table(r: &reflex::ReflexResult) {
     println!(
-        "Table I, {} trials per tool, seed {}, pull {} N (paper: 6 trials):",
-        r.trials_per_tool, r.seed, r.pull_force
+        "Table I, {} trials per tool, seed {}{}, pull {} N (paper: 6 trials):",
+        r.trials_per_tool,
+        r.seed,
+        r.train_seed
+            .map_or(String::new(), |t| format!(" (model trained on seed {t})")),
+        r.pull_force
     );
     let mut names: Vec<&String> = r.variants.keys().collect();
     names.sort_by_key(|n| (n.as_str() != "faithful", n.as_str()));

@@ -365,6 +365,7 @@ fn the_reflex_section_shows_table_i_beside_the_papers_figures() {
     let pressure = variant(0.41, 0.917);
     let r = ReflexResult {
         seed: 1,
+        train_seed: None,
         trials_per_tool: 6,
         pull_force: 20.0,
         tools: faithful.tools.clone(),

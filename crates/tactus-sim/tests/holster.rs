@@ -1,10 +1,13 @@
 //! The Ability hand and paper 000's holster: the hand file checks, the secure grasp of the
 //! drill lifts it out of its holster, and the fingers give way only above their stall torque.
 use tactus_core::{Hand, HandReading};
-use tactus_sim::holster::{HolsterParams, HolsterWorld, command_positions, move_wrist, pull_test};
+use tactus_sim::holster::{
+    HolsterParams, HolsterWorld, PullOutcome, command_positions, move_wrist, pull_test,
+};
 use tactus_sim::{BuiltinHand, Catalog, HandModel, SimHand};
 
-fn world(tool: &str) -> HolsterWorld {
+/// The Ability hand's holster world of `tool`, or the error that refuses it.
+fn try_world(tool: &str) -> Result<HolsterWorld, tactus_sim::SimError> {
     let catalog = Catalog::default_catalog().unwrap();
     HolsterWorld::new(
         HandModel::builtin(BuiltinHand::Ability).unwrap(),
@@ -12,7 +15,10 @@ fn world(tool: &str) -> HolsterWorld {
         Default::default(),
         &HolsterParams::default(),
     )
-    .unwrap()
+}
+
+fn world(tool: &str) -> HolsterWorld {
+    try_world(tool).unwrap()
 }
 
 /// Grasps at the holster's secure pose and lifts 12 cm.
@@ -63,9 +69,9 @@ fn joint_readings_are_quantised_and_noisy_like_the_hands() {
     }
 }
 
-#[test]
-fn fingers_hold_a_light_pull_and_give_way_above_their_torque() {
-    let w = world("drill");
+/// A fresh grasp of the tool lifted out of its holster, then pulled with `force` (N) along
+/// each world axis both ways (0.4 s each, 2 cm counts as out).
+fn lift_and_pull(w: &HolsterWorld, force: f64) -> PullOutcome {
     let dirs = [
         [1.0, 0.0, 0.0],
         [-1.0, 0.0, 0.0],
@@ -75,31 +81,26 @@ fn fingers_hold_a_light_pull_and_give_way_above_their_torque() {
         [0.0, 0.0, -1.0],
     ];
     let closing = [0, 1, 2, 3, 4];
-    let mut sim = grasp_and_lift(&w);
-    let light = pull_test(
+    let mut sim = grasp_and_lift(w);
+    pull_test(
         &mut sim,
         &w.seed.point,
-        5.0,
+        force,
         &dirs,
         0.4,
         0.2,
         0.02,
         &closing,
     )
-    .unwrap();
+    .unwrap()
+}
+
+#[test]
+fn fingers_hold_a_light_pull_and_give_way_above_their_torque() {
+    let w = world("drill");
+    let light = lift_and_pull(&w, 5.0);
     assert!(light.held, "{light:?}");
-    let mut sim = grasp_and_lift(&w);
-    let heavy = pull_test(
-        &mut sim,
-        &w.seed.point,
-        400.0,
-        &dirs,
-        0.4,
-        0.2,
-        0.02,
-        &closing,
-    )
-    .unwrap();
+    let heavy = lift_and_pull(&w, 400.0);
     assert!(!heavy.held, "{heavy:?}");
     assert!(
         heavy.max_backdrive > light.max_backdrive,
@@ -109,14 +110,6 @@ fn fingers_hold_a_light_pull_and_give_way_above_their_torque() {
 
 #[test]
 fn a_tool_without_a_holster_is_refused_by_name() {
-    let catalog = Catalog::default_catalog().unwrap();
-    let e = HolsterWorld::new(
-        HandModel::builtin(BuiltinHand::Ability).unwrap(),
-        catalog.get("mug").unwrap().clone(),
-        Default::default(),
-        &HolsterParams::default(),
-    )
-    .unwrap_err()
-    .to_string();
+    let e = try_world("mug").unwrap_err().to_string();
     assert!(e.contains("mug") && e.contains("holster"), "{e}");
 }

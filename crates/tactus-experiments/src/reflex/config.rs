@@ -46,6 +46,14 @@ pub struct ReflexConfig {
     /// Draws of a secure training placement until one whose grasp holds the lift and the pulls
     /// (the teacher's check; 1: the first draw, unchecked).
     pub secure_attempts: usize,
+    /// The teacher's checks of the other states' placements (section III-A: each state a
+    /// disjoint region of the hand's pose that needs its move): a placement of a state with a
+    /// move must touch the tool with at least `min_fingers` fingers and its grasp must not hold
+    /// the lift and the pulls, a no-contact one must touch nothing; up to `state_attempts`
+    /// draws, the last kept if none passes. Off: every first draw is kept as drawn.
+    pub state_checks: bool,
+    pub state_attempts: usize,
+    pub min_fingers: usize,
     /// How far back along the approach a no-contact placement is (m, uniform range).
     pub no_contact_range: [f64; 2],
     /// Turn of a rotational-state placement (degrees, uniform range).
@@ -95,6 +103,9 @@ impl Default for ReflexConfig {
             jitter: 0.015,
             secure_jitter: 0.03,
             secure_attempts: 5,
+            state_checks: false,
+            state_attempts: 5,
+            min_fingers: 1,
             no_contact_range: [0.07, 0.1],
             rotation_range_deg: [10.0, 25.0],
             train_share: 0.7,
@@ -173,8 +184,8 @@ impl ReflexConfig {
                 return bad(&format!("{k} = {r:?} is not a range"));
             }
         }
-        if self.secure_attempts == 0 {
-            return bad("secure_attempts must be at least 1");
+        if self.secure_attempts == 0 || self.state_attempts == 0 {
+            return bad("secure_attempts and state_attempts must be at least 1");
         }
         if self.placements < 2 || self.readings == 0 {
             return bad("placements must be at least 2 and readings at least 1");

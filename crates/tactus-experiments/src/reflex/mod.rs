@@ -11,13 +11,13 @@ use std::path::Path;
 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
-use tactus_grasp::reflex::{GuardParams, LabelledReading, ReflexModel, ReflexParams, State};
+use tactus_grasp::reflex::{GuardParams, ReflexModel, ReflexParams, State};
 use tactus_sim::holster::HolsterWorld;
 use tactus_sim::mjcf::WorldOptions;
 use tactus_sim::{Catalog, HandModel};
 
 pub use config::ReflexConfig;
-pub use trial::{Outcome, Step, TrialRecord};
+pub use trial::{Collected, Outcome, PlacementTruth, Step, TrialRecord};
 
 use crate::error::ExperimentError;
 
@@ -166,7 +166,13 @@ pub struct VariantResult {
 /// level, the variants beside it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ReflexResult {
+    /// The seed of the trials (their guesses and sensor noise).
     pub seed: u64,
+    /// The seed of the training placements, their readings and the tools' reference grasps
+    /// (the robot's knowledge); the same as `seed` unless asked otherwise, so that one seed's
+    /// model can be run on another seed's trials.
+    #[serde(default)]
+    pub train_seed: Option<u64>,
     pub trials_per_tool: usize,
     pub pull_force: f64,
     pub tools: BTreeMap<String, ToolResult>,
@@ -250,7 +256,8 @@ pub fn references(
         .collect()
 }
 
-/// Section IV-B's data for `tool` with `states`, collected in parallel by state.
+/// Section IV-B's data for `tool` with `states`, collected in parallel by state; with
+/// `judge_all` every placement's grasp is also lifted and pulled ([`trial::collect`]).
 pub fn collect_tool(
     worlds: &Worlds,
     cfg: &ReflexConfig,
@@ -258,37 +265,46 @@ pub fn collect_tool(
     states: &[State],
     reference: &[f64],
     seed: u64,
-) -> Result<Vec<LabelledReading>, ExperimentError> {
+    judge_all: bool,
+) -> Result<Collected, ExperimentError> {
     let w = worlds.get(tool)?;
     // One state at a time on its own thread; the streams are the same as a serial run's since
     // each placement draws from its own (state, placement) stream.
-    let per_state: Vec<Vec<LabelledReading>> = states
+    let per_state: Vec<Collected> = states
         .par_iter()
         .enumerate()
-        .map(|(si, _)| trial::collect(w, cfg, states, reference, seed, Some(si)))
+        .map(|(si, _)| trial::collect(w, cfg, states, reference, seed, Some(si), judge_all))
         .collect::<Result<_, ExperimentError>>()?;
-    Ok(per_state.into_iter().flatten().collect())
+    let mut all = Collected::default();
+    for c in per_state {
+        all.readings.extend(c.readings);
+        all.placements.extend(c.placements);
+    }
+    Ok(all)
 }
 
-/// Trains a variant's model.
+/// Trains a variant's model; returns it with the ground truth of its training placements.
 pub fn train_variant(
     variant: Variant,
     worlds: &Worlds,
     cfg: &ReflexConfig,
     refs: &BTreeMap<String, Vec<f64>>,
     seed: u64,
-) -> Result<ReflexModel, ExperimentError> {
+) -> Result<(ReflexModel, Vec<PlacementTruth>), ExperimentError> {
     let tools: Vec<String> = match variant {
         Variant::MultiTool => cfg.multi_tools.clone(),
         _ => vec![cfg.reference_tool.clone()],
     };
     let states = variant.states();
     let mut data = Vec::new();
+    let mut truth = Vec::new();
     for t in &tools {
         let r = refs
             .get(t)
             .ok_or_else(|| ExperimentError::Params(format!("no reference for {t}")))?;
-        data.extend(collect_tool(worlds, cfg, t, states, r, seed)?);
+        let c = collect_tool(worlds, cfg, t, states, r, seed, false)?;
+        data.extend(c.readings);
+        truth.extend(c.placements);
     }
     let w = worlds.get(&tools[0])?;
     let spec = &w.scene.spec;
@@ -297,14 +313,15 @@ pub fn train_variant(
         signed_terms: matches!(variant, Variant::Signed | Variant::Combined),
         ..cfg.reflex.clone()
     };
-    Ok(ReflexModel::train(
+    let model = ReflexModel::train(
         &data,
         states,
         spec.joints.iter().map(|j| j.name.clone()).collect(),
         spec.tactile.iter().map(|t| t.name.clone()).collect(),
         params,
         cfg.train_share,
-    )?)
+    )?;
+    Ok((model, truth))
 }
 
 /// Runs `trials` servo trials per tool under `model`, moved as `variant` says. With a learned
@@ -526,6 +543,8 @@ pub struct ReflexRun {
     pub result: ReflexResult,
     pub models: BTreeMap<Variant, ReflexModel>,
     pub records: BTreeMap<Variant, Vec<TrialRecord>>,
+    /// Ground truth of each variant's training placements.
+    pub placements: BTreeMap<Variant, Vec<PlacementTruth>>,
 }
 
 /// The experiment: references, training of each variant, `trials` trials per tool for each on
@@ -538,25 +557,43 @@ pub fn run(
     trials: usize,
     seed: u64,
 ) -> Result<ReflexRun, ExperimentError> {
+    run_seeded(hand, catalog, cfg, variants, trials, seed, None)
+}
+
+/// [`run`] with the training (placements, their readings, the references) drawn from
+/// `train_seed` when given, and the trials from `seed`: one seed's model on another seed's
+/// trials, to tell a model's share of a result from its trials'.
+pub fn run_seeded(
+    hand: &HandModel,
+    catalog: &Catalog,
+    cfg: &ReflexConfig,
+    variants: &[Variant],
+    trials: usize,
+    seed: u64,
+    train_seed: Option<u64>,
+) -> Result<ReflexRun, ExperimentError> {
     cfg.validate()?;
     if trials == 0 {
         return Err(ExperimentError::Params("trials must be at least 1".into()));
     }
     let worlds = Worlds::new(hand, catalog, cfg)?;
-    let refs = references(&worlds, cfg, seed)?;
+    let tseed = train_seed.unwrap_or(seed);
+    let refs = references(&worlds, cfg, tseed)?;
     let mut variants: Vec<Variant> = variants.to_vec();
     if !variants.contains(&Variant::Faithful) {
         variants.insert(0, Variant::Faithful);
     }
     let mut models = BTreeMap::new();
     let mut records = BTreeMap::new();
+    let mut placements = BTreeMap::new();
     let mut results = BTreeMap::new();
     for v in variants {
-        let m = train_variant(v, &worlds, cfg, &refs, seed)?;
+        let (m, truth) = train_variant(v, &worlds, cfg, &refs, tseed)?;
         let rs = run_trials(&worlds, cfg, &m, &refs, v, trials, seed)?;
         results.insert(v.name().to_string(), summarise(cfg, &m, &rs));
         models.insert(v, m);
         records.insert(v, rs);
+        placements.insert(v, truth);
     }
     let f = results
         .get(Variant::Faithful.name())
@@ -564,6 +601,7 @@ pub fn run(
         .ok_or_else(|| ExperimentError::Params("the faithful variant did not run".into()))?;
     let result = ReflexResult {
         seed,
+        train_seed,
         trials_per_tool: trials,
         pull_force: cfg.pull_force,
         tools: f.tools,
@@ -587,11 +625,13 @@ pub fn run(
         result,
         models,
         records,
+        placements,
     })
 }
 
-/// Writes `dir/reflex.json` (the result) and `dir/reflex_trials.json` (every trial of every
-/// variant), and each variant's model as `dir/reflex_model_<variant>.json`.
+/// Writes `dir/reflex.json` (the result), `dir/reflex_trials.json` (every trial of every
+/// variant), `dir/reflex_placements.json` (the ground truth of every variant's training
+/// placements) and each variant's model as `dir/reflex_model_<variant>.json`.
 pub fn write(run: &ReflexRun, dir: &Path) -> Result<(), ExperimentError> {
     std::fs::create_dir_all(dir).map_err(|e| ExperimentError::io(dir, e))?;
     let put = |name: &str, text: String| {
@@ -602,6 +642,9 @@ pub fn write(run: &ReflexRun, dir: &Path) -> Result<(), ExperimentError> {
     let trials: BTreeMap<&str, &Vec<TrialRecord>> =
         run.records.iter().map(|(v, r)| (v.name(), r)).collect();
     put("reflex_trials.json", json(&trials))?;
+    let placements: BTreeMap<&str, &Vec<PlacementTruth>> =
+        run.placements.iter().map(|(v, p)| (v.name(), p)).collect();
+    put("reflex_placements.json", json(&placements))?;
     for (v, m) in &run.models {
         m.save(&dir.join(format!("reflex_model_{}.json", v.name())))?;
     }

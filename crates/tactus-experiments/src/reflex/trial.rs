@@ -113,8 +113,14 @@ pub fn reference_configuration(
 /// A training placement of the hand in `state` relative to the secure pose `secure` (section
 /// IV-B): secure placements anywhere within `secure_jitter` of it along each direction, a
 /// state's placements `offset_range` along its direction and within `jitter` along the others,
-/// no-contact ones `no_contact_range` back along the approach.
-fn offset_pose_for(cfg: &ReflexConfig, secure: &Pose, state: State, rng: &mut ChaCha8Rng) -> Pose {
+/// no-contact ones `no_contact_range` back along the approach. Returns the pose, and the
+/// offset along the basis (m) and the turn (rad) it was drawn at.
+fn offset_pose_for(
+    cfg: &ReflexConfig,
+    secure: &Pose,
+    state: State,
+    rng: &mut ChaCha8Rng,
+) -> (Pose, [f64; 3], f64) {
     let mut u = |lo: f64, hi: f64| lo + (hi - lo) * rng.random::<f64>();
     let j = cfg.jitter;
     let mut t = [u(-j, j), u(-j, j), u(-j, j)];
@@ -139,13 +145,62 @@ fn offset_pose_for(cfg: &ReflexConfig, secure: &Pose, state: State, rng: &mut Ch
             }
         }
     }
-    offset_pose(cfg, secure, t, turn)
+    (offset_pose(cfg, secure, t, turn), t, turn)
+}
+
+/// Ground truth of one training placement, for analysis only (the model never sees it): where
+/// the hand was told to go, where it ended up after closing (the arm's wrist is compliant, so a
+/// palm pushed into the tool stops short of its command), how hard it pressed the tool, and,
+/// when the teacher judged it, whether the grasp held the lift and the pulls.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PlacementTruth {
+    pub tool: String,
+    pub state: State,
+    pub placement: usize,
+    /// Draws made for this placement (the teacher's checks redraw a placement that is not in
+    /// its state).
+    pub draws: usize,
+    /// Commanded offset from the secure grasp along the basis (m) and turn about the approach
+    /// (degrees).
+    pub commanded: [f64; 3],
+    pub turn_deg: f64,
+    /// The palm's offset from the secure grasp along the basis after closing (m).
+    pub actual: [f64; 3],
+    /// Normal force (N) of the hand on the tool after closing, and the fingers (tactile
+    /// arrays' fingers) pressing it with more than [`TOUCH_FORCE`].
+    pub contact_force: f64,
+    pub fingers_touching: usize,
+    /// Whether the grasp held the lift and the pulls (when judged).
+    pub held: Option<bool>,
+}
+
+/// A finger presses the tool when its contacts carry more than this normal force (N): well
+/// above the solver's resting contacts and far below a grasp's (several N).
+pub const TOUCH_FORCE: f64 = 0.2;
+
+/// Section IV-B's training data for one tool, with the ground truth of every placement.
+#[derive(Debug, Clone, Default)]
+pub struct Collected {
+    pub readings: Vec<LabelledReading>,
+    pub placements: Vec<PlacementTruth>,
+}
+
+/// The hand's grip on the tool as the teacher sees it: the total normal force and how many
+/// fingers press with more than [`TOUCH_FORCE`].
+fn touch(sim: &SimHand) -> (f64, usize) {
+    let n = sim.spec().tactile.len();
+    let mut by_part = vec![0.0; n + 1];
+    let total = sim.forces_on_object(&mut by_part);
+    let fingers = by_part[..n].iter().filter(|f| **f > TOUCH_FORCE).count();
+    (total, fingers)
 }
 
 /// Section IV-B's training data for one tool: for each state, `placements` placements of the
 /// hand in that state relative to the tool's secure grasp, `readings` readings at each, labelled
 /// with the state and the tool's reference configuration. With `only`, just that state's
-/// placements (the same readings as in a full collection).
+/// placements (the same readings as in a full collection). With `judge_all`, every kept
+/// placement's grasp is also lifted and pulled (after its readings, so they are unchanged) and
+/// the outcome recorded in its [`PlacementTruth`].
 pub fn collect(
     world: &HolsterWorld,
     cfg: &ReflexConfig,
@@ -153,14 +208,15 @@ pub fn collect(
     reference: &[f64],
     run_seed: u64,
     only: Option<usize>,
-) -> Result<Vec<LabelledReading>, ExperimentError> {
+    judge_all: bool,
+) -> Result<Collected, ExperimentError> {
     let tool = world
         .scene
         .object()
         .map_or("", |o| o.name.as_str())
         .to_string();
     let secure = world.holster_guess();
-    let mut out = Vec::new();
+    let mut out = Collected::default();
     for (si, &state) in states.iter().enumerate() {
         if only.is_some_and(|o| o != si) {
             continue;
@@ -168,15 +224,19 @@ pub fn collect(
         for placement in 0..cfg.placements {
             let index = (si * cfg.placements + placement) as u64;
             let mut rng = seed::stream(seed::sub_seed(run_seed, &format!("collect:{tool}")), index);
-            // A secure placement is kept only when the grasp there holds the lift and the pulls
-            // (the teacher's check; section IV-A.2's "variations of secure grasps" are secure
-            // grasps): up to `secure_attempts` draws, the last kept if none holds.
+            // The teacher's checks (ground truth used for labels only), each up to its number
+            // of draws, the last draw kept if none passes: a secure placement must hold the
+            // lift and the pulls (section IV-A.2's "variations of secure grasps" are secure
+            // grasps); with `state_checks`, a placement of a state that needs a move must touch
+            // the tool with at least `min_fingers` fingers and must not hold (section III-A:
+            // the states are disjoint regions), and a no-contact one must touch nothing.
             let attempts = match state {
                 State::SecureGrasp => cfg.secure_attempts.max(1),
+                _ if cfg.state_checks => cfg.state_attempts.max(1),
                 _ => 1,
             };
             for attempt in 0..attempts {
-                let pose = offset_pose_for(cfg, &secure, state, &mut rng);
+                let (pose, commanded, turn) = offset_pose_for(cfg, &secure, state, &mut rng);
                 let stream = match attempt {
                     0 => format!("sensors:{tool}"),
                     a => format!("sensors:{tool}:{a}"),
@@ -184,16 +244,42 @@ pub fn collect(
                 let srng = seed::stream(seed::sub_seed(run_seed, &stream), index);
                 let mut sim = grasp_at(world, cfg, &pose, srng)?;
                 sim.check_stable()?;
+                let (contact_force, fingers_touching) = touch(&sim);
+                let actual = basis_offset(cfg, &secure, &sim.palm_pose());
                 let rs = readings(&mut sim, cfg.readings)?;
                 let last = attempt + 1 == attempts;
-                if !last && !lift_and_pull(world, cfg, &mut sim, &pose)?.manipulation {
+                let touches = fingers_touching >= cfg.min_fingers;
+                let passes_contact = match state {
+                    State::SecureGrasp => true,
+                    State::NoContact => !cfg.state_checks || fingers_touching == 0,
+                    _ => !cfg.state_checks || touches,
+                };
+                if !last && !passes_contact {
+                    continue;
+                }
+                let needs_hold = match state {
+                    State::SecureGrasp => attempts > 1,
+                    State::NoContact => false,
+                    _ => cfg.state_checks,
+                };
+                let mut held = None;
+                if (needs_hold && !last) || judge_all {
+                    held = Some(lift_and_pull(world, cfg, &mut sim, &pose)?.manipulation);
+                }
+                let passes_hold = match (state, held) {
+                    (_, None) => true,
+                    (State::SecureGrasp, Some(h)) => h || !needs_hold,
+                    (State::NoContact, _) => true,
+                    (_, Some(h)) => !h || !needs_hold,
+                };
+                if !last && !passes_hold {
                     continue;
                 }
                 for r in rs {
                     let mut joints = vec![0.0; r.joints.position.len()];
                     let mut pressure = vec![0.0; r.tactile.arrays.len()];
                     reflex_inputs(&r, &mut joints, &mut pressure);
-                    out.push(LabelledReading {
+                    out.readings.push(LabelledReading {
                         tool: tool.clone(),
                         state,
                         placement,
@@ -202,6 +288,18 @@ pub fn collect(
                         reference: reference.to_vec(),
                     });
                 }
+                out.placements.push(PlacementTruth {
+                    tool: tool.clone(),
+                    state,
+                    placement,
+                    draws: attempt + 1,
+                    commanded,
+                    turn_deg: turn.to_degrees(),
+                    actual,
+                    contact_force,
+                    fingers_touching,
+                    held,
+                });
                 break;
             }
         }
