@@ -587,3 +587,17 @@ fn record_run(path: &Path, m: &ReflexModel, r: &reflex::TrialRecord) -> Result<(
     w.finish()?;
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn number_lists_take_negative_values_and_name_a_bad_one() {
+        let n: Numbers = "-0.03,0, 0.05".parse().unwrap();
+        assert_eq!(n.0, vec![-0.03, 0.0, 0.05]);
+        let e = "-0.03,x".parse::<Numbers>().unwrap_err();
+        assert!(e.contains("\"x\""), "{e}");
+        assert!("1,inf".parse::<Numbers>().is_err());
+    }
+}

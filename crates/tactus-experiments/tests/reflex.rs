@@ -74,3 +74,134 @@ fn the_drill_held_at_its_secure_grasp_holds_and_far_out_of_reach_does_not() {
     assert!(!far.in_hand && !far.manipulation, "{far:?}");
     assert_eq!(points.len(), 6);
 }
+
+#[test]
+fn a_training_seed_apart_from_the_trials_seed_moves_the_model_not_the_trials() {
+    let hand = HandModel::builtin(BuiltinHand::Ability).unwrap();
+    let catalog = Catalog::default_catalog().unwrap();
+    let cfg = ReflexConfig {
+        tools: vec!["drill".into()],
+        impractical: vec![],
+        ..small()
+    };
+    let own = reflex::run(&hand, &catalog, &cfg, &[Variant::Faithful], 2, 3).unwrap();
+    let other = reflex::run(&hand, &catalog, &cfg, &[Variant::Faithful], 2, 4).unwrap();
+    let crossed =
+        reflex::run_seeded(&hand, &catalog, &cfg, &[Variant::Faithful], 2, 3, Some(4)).unwrap();
+    let f = Variant::Faithful;
+    assert_eq!(crossed.models[&f], other.models[&f]);
+    assert_ne!(crossed.models[&f], own.models[&f]);
+    assert_eq!(crossed.placements[&f], other.placements[&f]);
+    let guesses = |r: &reflex::ReflexRun| -> Vec<[f64; 3]> {
+        r.records[&f].iter().map(|t| t.guess_offset).collect()
+    };
+    assert_eq!(guesses(&crossed), guesses(&own));
+    assert_ne!(guesses(&crossed), guesses(&other));
+    assert_eq!(crossed.result.train_seed, Some(4));
+}
+
+#[test]
+fn the_teachers_checks_keep_only_placements_in_their_state() {
+    use tactus_grasp::reflex::State;
+    let hand = HandModel::builtin(BuiltinHand::Ability).unwrap();
+    let catalog = Catalog::default_catalog().unwrap();
+    let cfg = ReflexConfig {
+        placements: 2,
+        readings: 1,
+        tools: vec!["drill".into()],
+        multi_tools: vec![],
+        state_checks: true,
+        state_attempts: 4,
+        min_fingers: 2,
+        ..ReflexConfig::default()
+    };
+    let worlds = reflex::Worlds::new(&hand, &catalog, &cfg).unwrap();
+    let refs = reflex::references(&worlds, &cfg, 1).unwrap();
+    let states = [State::NoContact, State::TooFar, State::SecureGrasp];
+    let c = reflex::collect_tool(&worlds, &cfg, "drill", &states, &refs["drill"], 1, true).unwrap();
+    assert_eq!(c.placements.len(), 6);
+    assert_eq!(c.readings.len(), 6);
+    for p in &c.placements {
+        // A placement kept before the last draw passed its state's check.
+        let passed = p.draws < cfg.state_attempts;
+        match p.state {
+            State::NoContact => assert_eq!(p.fingers_touching, 0, "{p:?}"),
+            State::TooFar if passed => {
+                assert!(p.fingers_touching >= 2 && p.held == Some(false), "{p:?}")
+            }
+            State::SecureGrasp if p.draws < cfg.secure_attempts => {
+                assert_eq!(p.held, Some(true), "{p:?}")
+            }
+            _ => {}
+        }
+        assert!(p.held.is_some(), "judged: {p:?}");
+    }
+    // Dropping the placements that never passed leaves their readings out, nothing else.
+    let strict = ReflexConfig {
+        drop_unchecked: true,
+        ..cfg.clone()
+    };
+    let d =
+        reflex::collect_tool(&worlds, &strict, "drill", &states, &refs["drill"], 1, true).unwrap();
+    let kept = d.placements.iter().filter(|p| !p.dropped).count();
+    assert_eq!(d.readings.len(), kept * strict.readings);
+    for (a, b) in d.placements.iter().zip(&c.placements) {
+        assert_eq!(a.draws, b.draws);
+        if a.dropped {
+            assert_eq!(a.draws, strict.state_attempts, "{a:?}");
+        }
+    }
+    // Unchecked, the same streams give the first draws: too far placements 4 to 6.5 cm back
+    // whose fingers mostly close on air.
+    let plain = ReflexConfig {
+        state_checks: false,
+        ..cfg.clone()
+    };
+    let u =
+        reflex::collect_tool(&worlds, &plain, "drill", &states, &refs["drill"], 1, false).unwrap();
+    assert!(
+        u.placements
+            .iter()
+            .all(|p| p.draws == 1 || p.state == State::SecureGrasp)
+    );
+    assert!(
+        u.placements
+            .iter()
+            .all(|p| p.held.is_none() || p.state == State::SecureGrasp)
+    );
+}
+
+#[test]
+fn a_pooled_reference_is_the_mean_of_grasps_around_the_secure_pose() {
+    let hand = HandModel::builtin(BuiltinHand::Ability).unwrap();
+    let catalog = Catalog::default_catalog().unwrap();
+    let one = ReflexConfig {
+        tools: vec!["drill".into()],
+        multi_tools: vec![],
+        ..ReflexConfig::default()
+    };
+    let worlds = reflex::Worlds::new(&hand, &catalog, &one).unwrap();
+    let w = worlds.get("drill").unwrap();
+    let q1 = reflex::trial::reference_configuration(w, &one, 1).unwrap();
+    let near = ReflexConfig {
+        reference_grasps: 3,
+        reference_jitter: 1e-4,
+        ..one.clone()
+    };
+    let q_near = reflex::trial::reference_configuration(w, &near, 1).unwrap();
+    let spread = ReflexConfig {
+        reference_grasps: 3,
+        reference_jitter: 0.03,
+        ..one.clone()
+    };
+    let q_spread = reflex::trial::reference_configuration(w, &spread, 1).unwrap();
+    let gap = |a: &[f64], b: &[f64]| {
+        a.iter()
+            .zip(b)
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0, f64::max)
+    };
+    // Three grasps at the same pose differ only by the readings' noise (0.003 rad).
+    assert!(gap(&q1, &q_near) < 0.01, "{q1:?} {q_near:?}");
+    assert!(gap(&q1, &q_spread) > 0.01, "{q1:?} {q_spread:?}");
+}

@@ -50,10 +50,24 @@ pub struct ReflexConfig {
     /// disjoint region of the hand's pose that needs its move): a placement of a state with a
     /// move must touch the tool with at least `min_fingers` fingers and its grasp must not hold
     /// the lift and the pulls, a no-contact one must touch nothing; up to `state_attempts`
-    /// draws, the last kept if none passes. Off: every first draw is kept as drawn.
+    /// draws, the last kept if none passes. Off: every first draw is kept as drawn. Why on
+    /// (`tactus reflex collect --judge` shows it): drawn blindly, 8 or 9 of the 10 "too far"
+    /// placements (4 to 6.5 cm back) and half the "too forward" ones closed on air, the
+    /// readings of "no contact" under another name, and which of them did differed from seed to
+    /// seed; the model's states then differed with them.
     pub state_checks: bool,
     pub state_attempts: usize,
     pub min_fingers: usize,
+    /// Beyond the paper: leave out a placement none of whose draws passed its state's check
+    /// (the paper's count of 10 a state is then not met). On the drill most "too close"
+    /// placements are such: an arm told to push the palm 4 to 6.5 cm into the handle stops at
+    /// it (the wrist is compliant) and the grasp there holds.
+    pub drop_unchecked: bool,
+    /// Beyond the paper: grasps pooled into each tool's reference configuration (1: the
+    /// paper's one grasp at the secure pose) and the largest offset of the extra ones along
+    /// each basis direction (m). See [`super::trial::reference_configuration`].
+    pub reference_grasps: usize,
+    pub reference_jitter: f64,
     /// How far back along the approach a no-contact placement is (m, uniform range).
     pub no_contact_range: [f64; 2],
     /// Turn of a rotational-state placement (degrees, uniform range).
@@ -103,9 +117,12 @@ impl Default for ReflexConfig {
             jitter: 0.015,
             secure_jitter: 0.03,
             secure_attempts: 5,
-            state_checks: false,
+            state_checks: true,
             state_attempts: 5,
             min_fingers: 1,
+            drop_unchecked: false,
+            reference_grasps: 1,
+            reference_jitter: 0.015,
             no_contact_range: [0.07, 0.1],
             rotation_range_deg: [10.0, 25.0],
             train_share: 0.7,
@@ -154,6 +171,7 @@ impl ReflexConfig {
             ("guess_sigma", self.guess_sigma),
             ("jitter", self.jitter),
             ("secure_jitter", self.secure_jitter),
+            ("reference_jitter", self.reference_jitter),
             ("approach_back", self.approach_back),
             ("approach_time", self.approach_time),
             ("close_time", self.close_time),
@@ -184,8 +202,8 @@ impl ReflexConfig {
                 return bad(&format!("{k} = {r:?} is not a range"));
             }
         }
-        if self.secure_attempts == 0 || self.state_attempts == 0 {
-            return bad("secure_attempts and state_attempts must be at least 1");
+        if self.secure_attempts == 0 || self.state_attempts == 0 || self.reference_grasps == 0 {
+            return bad("secure_attempts, state_attempts and reference_grasps must be at least 1");
         }
         if self.placements < 2 || self.readings == 0 {
             return bad("placements must be at least 2 and readings at least 1");

@@ -84,8 +84,11 @@ fn readings(sim: &mut SimHand, n: usize) -> Result<Vec<HandReading>, ExperimentE
     Ok(out)
 }
 
-/// The tool's one reference secure configuration q*_k (section IV-C: the tool placed in the
-/// hand once): the mean of `readings` joint readings of the grasp at the holster's secure pose.
+/// The tool's reference secure configuration q*_k (section IV-C: the tool placed in the hand
+/// once): the mean of `readings` joint readings of the grasp at the holster's secure pose. With
+/// `reference_grasps` above 1 (beyond the paper), the mean over that many grasps: the first at
+/// the secure pose, the others offset by up to `reference_jitter` along each basis direction,
+/// so that q*_k is the middle of the tool's secure grasps rather than one of them.
 pub fn reference_configuration(
     world: &HolsterWorld,
     cfg: &ReflexConfig,
@@ -96,15 +99,36 @@ pub fn reference_configuration(
         .object()
         .map_or("", |o| o.name.as_str())
         .to_string();
-    let rng = seed::stream(seed::sub_seed(run_seed, &format!("reference:{tool}")), 0);
-    let mut sim = grasp_at(world, cfg, &world.holster_guess(), rng)?;
-    sim.check_stable()?;
-    let rs = readings(&mut sim, cfg.readings)?;
-    let n = rs[0].joints.position.len();
-    let mut q = vec![0.0; n];
-    for r in &rs {
-        for (a, b) in q.iter_mut().zip(&r.joints.position) {
-            *a += b / rs.len() as f64;
+    let secure = world.holster_guess();
+    let mut offsets = seed::stream(
+        seed::sub_seed(run_seed, &format!("reference-poses:{tool}")),
+        0,
+    );
+    let mut q: Vec<f64> = Vec::new();
+    let grasps = cfg.reference_grasps.max(1);
+    for g in 0..grasps {
+        let palm = if g == 0 {
+            secure
+        } else {
+            let j = cfg.reference_jitter;
+            let mut u = || j * (2.0 * offsets.random::<f64>() - 1.0);
+            offset_pose(cfg, &secure, [u(), u(), u()], 0.0)
+        };
+        let rng = seed::stream(
+            seed::sub_seed(run_seed, &format!("reference:{tool}")),
+            g as u64,
+        );
+        let mut sim = grasp_at(world, cfg, &palm, rng)?;
+        sim.check_stable()?;
+        let rs = readings(&mut sim, cfg.readings)?;
+        let n = (rs.len() * grasps) as f64;
+        if q.is_empty() {
+            q = vec![0.0; rs[0].joints.position.len()];
+        }
+        for r in &rs {
+            for (a, b) in q.iter_mut().zip(&r.joints.position) {
+                *a += b / n;
+            }
         }
     }
     Ok(q)
@@ -172,6 +196,9 @@ pub struct PlacementTruth {
     pub fingers_touching: usize,
     /// Whether the grasp held the lift and the pulls (when judged).
     pub held: Option<bool>,
+    /// Left out of the training data (`drop_unchecked`: no draw passed its state's check).
+    #[serde(default)]
+    pub dropped: bool,
 }
 
 /// A finger presses the tool when its contacts carry more than this normal force (N): well
@@ -263,7 +290,7 @@ pub fn collect(
                     _ => cfg.state_checks,
                 };
                 let mut held = None;
-                if (needs_hold && !last) || judge_all {
+                if (needs_hold && (!last || cfg.drop_unchecked)) || judge_all {
                     held = Some(lift_and_pull(world, cfg, &mut sim, &pose)?.manipulation);
                 }
                 let passes_hold = match (state, held) {
@@ -274,6 +301,27 @@ pub fn collect(
                 };
                 if !last && !passes_hold {
                     continue;
+                }
+                // Beyond the paper: a placement no draw of which is in its state is left out
+                // rather than kept under a label the physics contradicts.
+                let dropped = cfg.drop_unchecked
+                    && state != State::SecureGrasp
+                    && !(passes_contact && passes_hold);
+                out.placements.push(PlacementTruth {
+                    tool: tool.clone(),
+                    state,
+                    placement,
+                    draws: attempt + 1,
+                    commanded,
+                    turn_deg: turn.to_degrees(),
+                    actual,
+                    contact_force,
+                    fingers_touching,
+                    held,
+                    dropped,
+                });
+                if dropped {
+                    break;
                 }
                 for r in rs {
                     let mut joints = vec![0.0; r.joints.position.len()];
@@ -288,18 +336,6 @@ pub fn collect(
                         reference: reference.to_vec(),
                     });
                 }
-                out.placements.push(PlacementTruth {
-                    tool: tool.clone(),
-                    state,
-                    placement,
-                    draws: attempt + 1,
-                    commanded,
-                    turn_deg: turn.to_degrees(),
-                    actual,
-                    contact_force,
-                    fingers_touching,
-                    held,
-                });
                 break;
             }
         }
