@@ -306,6 +306,19 @@ pub fn train_variant(
         data.extend(c.readings);
         truth.extend(c.placements);
     }
+    // With `drop_unchecked` a state can lose every placement (on the drill "too close": the
+    // palm stops at the handle and every grasp there holds); the model then has no such state,
+    // which is what the physics says.
+    let kept: Vec<State> = states
+        .iter()
+        .copied()
+        .filter(|s| data.iter().any(|r| r.state == *s))
+        .collect();
+    let states = if cfg.drop_unchecked {
+        &kept[..]
+    } else {
+        states
+    };
     let w = worlds.get(&tools[0])?;
     let spec = &w.scene.spec;
     let params = ReflexParams {
