@@ -241,4 +241,23 @@ mod tests {
         );
         assert!(toml::from_str::<ReflexConfig>("pull_forse = 3.0").is_err());
     }
+
+    #[test]
+    fn the_variant_files_are_valid_and_each_changes_something() {
+        let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../configs/variants");
+        let mut n = 0;
+        for e in std::fs::read_dir(dir).unwrap() {
+            let path = e.unwrap().path();
+            let name = path.file_name().unwrap().to_string_lossy().to_string();
+            if !name.starts_with("reflex_") {
+                continue;
+            }
+            let c: ReflexConfig = toml::from_str(&std::fs::read_to_string(&path).unwrap())
+                .unwrap_or_else(|e| panic!("{name}: {e}"));
+            c.validate().unwrap();
+            assert_ne!(c, ReflexConfig::default(), "{name}");
+            n += 1;
+        }
+        assert!(n >= 4, "{n} reflex variant files");
+    }
 }
