@@ -552,6 +552,19 @@ fn share_of_target(name: &str, v: f64) -> Result<(), GraspError> {
     }
 }
 
+/// A count of samples a reading is held over: 1 to [`Regulation::MAX_HOLD`].
+fn held_samples(name: &str, k: usize) -> Result<(), GraspError> {
+    if (1..=Regulation::MAX_HOLD).contains(&k) {
+        Ok(())
+    } else {
+        Err(bad(
+            name,
+            k,
+            &format!("must be 1 to {} samples", Regulation::MAX_HOLD),
+        ))
+    }
+}
+
 fn non_negative(name: &str, v: f64) -> Result<(), GraspError> {
     if finite(name, v)? >= 0.0 {
         Ok(())
@@ -704,13 +717,7 @@ impl ControllerConfig {
         if let Some(w) = v.slip_wind_rad {
             positive("variant.slip_wind_rad", w)?;
         }
-        if !(1..=Regulation::MAX_HOLD).contains(&v.law_hold_samples) {
-            return Err(bad(
-                "variant.law_hold_samples",
-                v.law_hold_samples,
-                &format!("must be from 1 to {} samples", Regulation::MAX_HOLD),
-            ));
-        }
+        held_samples("variant.law_hold_samples", v.law_hold_samples)?;
         if let GripLaw::Regulated(r) = v.grip {
             if let Some(k) = r.opposing
                 && k >= self.hand.fingers.len()
@@ -723,13 +730,7 @@ impl ControllerConfig {
             }
             positive("variant.grip.initial_grip", r.initial_grip)?;
             non_negative("variant.grip.load_s", r.load_s)?;
-            if !(1..=Regulation::MAX_HOLD).contains(&r.hold_samples) {
-                return Err(bad(
-                    "variant.grip.hold_samples",
-                    r.hold_samples,
-                    "must be 1 to 8 samples",
-                ));
-            }
+            held_samples("variant.grip.hold_samples", r.hold_samples)?;
             share_of_target("variant.grip.drop_share", r.drop_share)?;
             positive("variant.grip.gain", r.gain)?;
             positive("variant.grip.max_step", r.max_step)?;
