@@ -555,20 +555,24 @@ mod tests {
     }
 
     #[test]
-    fn the_fast_step_variant_changes_the_step_alone() {
-        let path = concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../../configs/variants/fast_step.toml"
-        );
-        let config: TrialConfig = toml::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
-        config.validate().unwrap();
-        assert_eq!(
-            config,
-            TrialConfig {
-                timestep: 0.004,
-                ..Default::default()
-            }
-        );
+    fn the_step_variants_change_the_step_alone() {
+        for (file, timestep) in [("fast_step", 0.004), ("converged_step", 0.001)] {
+            let path = format!(
+                "{}/../../configs/variants/{file}.toml",
+                env!("CARGO_MANIFEST_DIR")
+            );
+            let text = std::fs::read_to_string(&path).unwrap();
+            let config: TrialConfig = toml::from_str(&text).unwrap();
+            config.validate().unwrap();
+            assert_eq!(
+                config,
+                TrialConfig {
+                    timestep,
+                    ..Default::default()
+                },
+                "{path}"
+            );
+        }
     }
 
     #[test]
