@@ -22,7 +22,16 @@ pub struct WorldOptions {
     pub table_friction: f64,
     /// The shape of the contacts' friction cones.
     pub cone: FrictionCone,
+    /// MuJoCo's `impratio`: how much stiffer the friction dimensions of a contact are than its
+    /// normal (MuJoCo XML reference, `option/impratio`). Higher values let a held object creep
+    /// less under a steady load; 10 is the value every experiment was made with.
+    pub impratio: f64,
 }
+
+/// The `impratio` of every experiment: friction ten times stiffer than the normal, which keeps
+/// a grasped object from creeping out of soft elliptic-cone contacts (MuJoCo's documentation
+/// recommends raising it above its default of 1 for grasping).
+pub const DEFAULT_IMPRATIO: f64 = 10.0;
 
 impl Default for WorldOptions {
     fn default() -> Self {
@@ -30,6 +39,7 @@ impl Default for WorldOptions {
             timestep: 0.002,
             table_friction: 0.5,
             cone: FrictionCone::default(),
+            impratio: DEFAULT_IMPRATIO,
         }
     }
 }
@@ -253,7 +263,7 @@ pub fn scene_spec(
     let opt = spec.option_mut();
     opt.timestep = options.timestep;
     opt.cone = options.cone.mujoco() as i32;
-    opt.impratio = 10.0;
+    opt.impratio = options.impratio;
     opt.integrator = MjtIntegrator::mjINT_IMPLICITFAST as i32;
     let visual = spec.visual_mut();
     visual.global.offwidth = 1280;

@@ -15,7 +15,7 @@ use crate::catalog::{Fingers, ObjectSpec};
 use crate::error::SimError;
 use crate::explore::{ExplorationParams, sample_grasp};
 use crate::hands::{HandModel, Link};
-use crate::mjcf::{FrictionCone, WorldOptions};
+use crate::mjcf::{DEFAULT_IMPRATIO, FrictionCone, WorldOptions};
 use crate::sim_hand::SimHand;
 
 /// Version of the trial code's behaviour, recorded in every dataset's world fingerprints
@@ -44,6 +44,10 @@ pub struct TrialConfig {
     /// datasets collected before it existed keep their collection parameters).
     #[serde(skip_serializing_if = "FrictionCone::is_default")]
     pub cone: FrictionCone,
+    /// MuJoCo's `impratio` (friction stiffness over normal stiffness); left out of the
+    /// serialised configuration at its default, as `cone` is.
+    #[serde(skip_serializing_if = "is_default_impratio")]
+    pub impratio: f64,
     /// Exploration spread around the seed grasps (objects may override it).
     pub exploration: ExplorationParams,
     /// The object is placed uniformly within +/- this of the table centre, in x and y (m).
@@ -95,6 +99,7 @@ impl Default for TrialConfig {
             timestep: w.timestep,
             table_friction: w.table_friction,
             cone: w.cone,
+            impratio: w.impratio,
             exploration: ExplorationParams::default(),
             placement_range: 0.08,
             settle_time: 0.3,
@@ -118,6 +123,10 @@ impl Default for TrialConfig {
     }
 }
 
+fn is_default_impratio(v: &f64) -> bool {
+    *v == DEFAULT_IMPRATIO
+}
+
 impl TrialConfig {
     /// The world the scenes of this configuration are built in.
     pub fn world(&self) -> WorldOptions {
@@ -125,6 +134,7 @@ impl TrialConfig {
             timestep: self.timestep,
             table_friction: self.table_friction,
             cone: self.cone,
+            impratio: self.impratio,
         }
     }
 
@@ -133,6 +143,7 @@ impl TrialConfig {
         let fields = [
             ("timestep", self.timestep),
             ("table_friction", self.table_friction),
+            ("impratio", self.impratio),
             ("placement_range", self.placement_range),
             ("settle_time", self.settle_time),
             ("pregrasp_distance", self.pregrasp_distance),
@@ -165,6 +176,7 @@ impl TrialConfig {
         }
         let positive = [
             ("timestep", self.timestep),
+            ("impratio", self.impratio),
             ("approach_time", self.approach_time),
             ("lift_time", self.lift_time),
             ("close_max_time", self.close_max_time),
@@ -573,6 +585,25 @@ mod tests {
                 "{path}"
             );
         }
+    }
+
+    #[test]
+    fn impratio_is_a_switch_the_default_does_not_write() {
+        let default = toml::to_string(&TrialConfig::default()).unwrap();
+        assert!(!default.contains("impratio"), "{default}");
+        let stiff: TrialConfig = toml::from_str("impratio = 50.0").unwrap();
+        assert!(toml::to_string(&stiff).unwrap().contains("impratio = 50.0"));
+        for bad in ["impratio = 0.0", "impratio = -1.0", "impratio = nan"] {
+            let c: TrialConfig = toml::from_str(bad).unwrap();
+            assert!(c.validate().is_err(), "{bad}");
+        }
+        let hand = HandModel::resolve("sdh").unwrap();
+        let impratio = |config: &TrialConfig| {
+            let scene = crate::Scene::new(hand.clone(), None, config.world()).unwrap();
+            scene.model.opt().impratio
+        };
+        assert_eq!(impratio(&TrialConfig::default()), 10.0);
+        assert_eq!(impratio(&stiff), 50.0);
     }
 
     #[test]
