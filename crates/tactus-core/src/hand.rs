@@ -171,11 +171,23 @@ pub enum CommandMode {
     Torque,
 }
 
-/// One command to every motor: a mode and a value each.
+/// One command to every motor: a mode and a value each, and optionally a torque limit.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct HandCommand {
     pub mode: Vec<CommandMode>,
     pub value: Vec<f64>,
+    /// Per motor, a torque limit to write (N m, in the motor's joint units), as a servo's
+    /// torque-limit register takes one (a Dynamixel's Torque Limit, Protocol 1 control table
+    /// address 34: a share of the stall torque that caps the output whatever the position
+    /// error; ROBOTIS e-manual). `None` writes nothing: the limit the motor last took stays, and
+    /// a hand starts at its motors' full torque. The hand quantises a limit to its register's
+    /// units and clamps it to `[0, max_effort]`. Empty: no limit is written to any motor.
+    #[serde(default, skip_serializing_if = "writes_no_limit")]
+    pub torque_limit: Vec<Option<f64>>,
+}
+
+fn writes_no_limit(limits: &[Option<f64>]) -> bool {
+    limits.iter().all(Option::is_none)
 }
 
 impl HandCommand {
@@ -185,7 +197,25 @@ impl HandCommand {
         Self {
             mode: vec![CommandMode::Position; n],
             value: vec![0.0; n],
+            torque_limit: vec![None; n],
         }
+    }
+
+    /// The torque limit the command writes to motor `i` (N m), if it writes one.
+    pub fn limit(&self, i: usize) -> Option<f64> {
+        self.torque_limit.get(i).copied().flatten()
+    }
+
+    /// Writes torque limit `limit` (N m) to motor `i` with this command, or nothing with
+    /// `None`. The first limit written sizes the limits to the command's motors.
+    pub fn set_limit(&mut self, i: usize, limit: Option<f64>) {
+        if self.torque_limit.len() != self.mode.len() {
+            if limit.is_none() && self.torque_limit.is_empty() {
+                return;
+            }
+            self.torque_limit.resize(self.mode.len(), None);
+        }
+        self.torque_limit[i] = limit;
     }
 
     /// Sets motor `i`.
@@ -204,7 +234,11 @@ impl HandCommand {
             });
         }
         self.mode.copy_from_slice(&src.mode);
-        copy_slice("command values", &mut self.value, &src.value)
+        copy_slice("command values", &mut self.value, &src.value)?;
+        // Allocates only the first time a source carries limits.
+        self.torque_limit.clear();
+        self.torque_limit.extend_from_slice(&src.torque_limit);
+        Ok(())
     }
 
     /// Checks the command against `spec` and clamps every value into its motor's limits, in
@@ -218,6 +252,25 @@ impl HandCommand {
                 expected: n,
                 got: self.value.len().min(self.mode.len()),
             });
+        }
+        if !self.torque_limit.is_empty() && self.torque_limit.len() != n {
+            return Err(CoreError::Dimension {
+                what: format!("torque limits to hand {}", spec.name),
+                expected: n,
+                got: self.torque_limit.len(),
+            });
+        }
+        for (i, (l, a)) in self.torque_limit.iter_mut().zip(&spec.actuators).enumerate() {
+            if let Some(l) = l {
+                if l.is_nan() {
+                    return Err(CoreError::NonFinite {
+                        what: format!("torque limit to {} of hand {}", a.name, spec.name),
+                        index: i,
+                        value: *l,
+                    });
+                }
+                *l = l.clamp(0.0, a.max_effort);
+            }
         }
         for (i, ((v, m), a)) in self
             .value
@@ -303,11 +356,54 @@ mod tests {
         let mut short = HandCommand {
             mode: vec![],
             value: vec![],
+            torque_limit: vec![],
         };
         assert!(matches!(
             short.validate_and_clamp(&s),
             Err(CoreError::Dimension { .. })
         ));
+    }
+
+    #[test]
+    fn torque_limits_are_clamped_checked_and_copied() {
+        let s = spec();
+        let mut c = HandCommand::for_spec(&s);
+        assert_eq!(c.limit(0), None, "a plain command writes no limit");
+        let mut literal = HandCommand {
+            mode: c.mode.clone(),
+            value: c.value.clone(),
+            torque_limit: vec![],
+        };
+        literal.set_limit(0, None);
+        assert!(literal.torque_limit.is_empty());
+        literal.set_limit(0, Some(0.1));
+        assert_eq!(literal.limit(0), Some(0.1));
+        c.set_limit(0, Some(9.0));
+        c.validate_and_clamp(&s).unwrap();
+        assert_eq!(c.limit(0), Some(0.5), "clamped to the stall torque");
+        c.set_limit(0, Some(-1.0));
+        c.validate_and_clamp(&s).unwrap();
+        assert_eq!(c.limit(0), Some(0.0));
+        c.set_limit(0, Some(f64::NAN));
+        assert!(matches!(
+            c.validate_and_clamp(&s),
+            Err(CoreError::NonFinite { .. })
+        ));
+        c.set_limit(0, Some(0.25));
+        let mut d = HandCommand::for_spec(&s);
+        d.copy_from(&c).unwrap();
+        assert_eq!(d.limit(0), Some(0.25));
+        d.copy_from(&HandCommand::for_spec(&s)).unwrap();
+        assert_eq!(d.limit(0), None, "a copy of a command without limits writes none");
+        let mut wrong = HandCommand::for_spec(&s);
+        wrong.torque_limit = vec![None, None];
+        assert!(matches!(
+            wrong.validate_and_clamp(&s),
+            Err(CoreError::Dimension { .. })
+        ));
+        // A command without limits serialises as it did before they existed.
+        let json = serde_json::to_string(&HandCommand::for_spec(&s)).unwrap();
+        assert!(!json.contains("torque_limit"), "{json}");
     }
 
     #[test]

@@ -6,7 +6,7 @@ use common::{STIFFNESS, Script, ScriptedHand};
 use tactus_core::{CommandMode, Hand, HandCommand, HandReading};
 use tactus_grasp::controller::{
     Cause, Command, Controller, ControllerConfig, Drive, Event, EventKind, GripLaw, LoadCoupling,
-    Phase, PlacementCue,
+    Phase, PlacementCue, TorqueLimit,
 };
 use tactus_grasp::runner::{CycleObserver, Runner, RunnerConfig};
 
@@ -23,6 +23,10 @@ struct Cycle {
     value: Vec<f64>,
     max_lowpass: f64,
     events: Vec<Event>,
+    /// The torque limit the command writes to each motor.
+    limits: Vec<Option<f64>>,
+    /// The crush guard's cap on a torque-limited grip.
+    cap: Option<f64>,
 }
 
 #[derive(Default)]
@@ -42,6 +46,8 @@ impl CycleObserver for Log {
             value: cmd.value.clone(),
             max_lowpass: s.lowpass().iter().copied().fold(0.0, f64::max),
             events: events.to_vec(),
+            limits: (0..cmd.mode.len()).map(|i| cmd.limit(i)).collect(),
+            cap: c.limit_cap(),
         });
     }
 }
@@ -556,6 +562,7 @@ fn bad_readings_commands_and_bindings_are_errors() {
     let mut short = HandCommand {
         mode: vec![CommandMode::Position; 3],
         value: vec![0.0; 3],
+        torque_limit: vec![],
     };
     assert!(c.step(&reading, &mut short).is_err());
     let mut cmd = HandCommand::for_spec(&spec);
@@ -933,4 +940,178 @@ fn a_held_reading_does_not_wind_the_fingers_on_at_each_dropout() {
     };
     assert!(winds_in_burst(1) >= 5, "{}", winds_in_burst(1));
     assert_eq!(winds_in_burst(3), 0);
+}
+
+fn torque_limited(rate: f64) -> (ControllerConfig, TorqueLimit) {
+    let mut cfg = test_config(rate);
+    let t = TorqueLimit::default();
+    cfg.variant.grip = GripLaw::TorqueLimited(t);
+    (cfg, t)
+}
+
+/// The faithful controller writes no torque limit to any motor, ever: the hand keeps its
+/// motors' full torque.
+#[test]
+fn the_paper_controller_writes_no_torque_limit() {
+    let (cycles, _) = run(test_config(20.0), Script::default(), 20.0, 3.0);
+    assert!(cycles.iter().all(|c| c.limits.iter().all(Option::is_none)));
+}
+
+/// The torque-limited grip on a held object (compliant servos, so the fingers stop on it):
+/// `close_nm` on every finger while the hand closes, `grip_nm` from Load on (twice that on the
+/// thumb, which presses against both fingers), the command kept ahead of the finger so the
+/// servo presses at the limit, the grip secured at the probe's limit times the safety margin,
+/// the limit falling to zero in Unload and the full torque back once the hand opens. The
+/// preshape motor is never limited.
+#[test]
+fn a_torque_limited_grip_closes_holds_and_lets_go_at_its_limits() {
+    let (cfg, t) = torque_limited(20.0);
+    let held = Script {
+        slip: None,
+        ..Script::default()
+    };
+    let hand = ScriptedHand::new(20.0, held).compliant();
+    let (cycles, report) = drive(hand, cfg, 20.0, 3.0, 10.0);
+    assert_eq!(report.final_phase, Phase::Done, "{:?}", report.events);
+    let events = report.events;
+    assert!(cycles.iter().all(|c| c.limits[3].is_none()), "preshape limited");
+    let close: Vec<_> = cycles.iter().filter(|c| c.phase == Phase::Close).collect();
+    assert!(close.len() > 2);
+    for c in &close {
+        assert_eq!(&c.limits[..3], &[Some(t.close_nm); 3], "at {}", c.time);
+    }
+    let secured = first_time(&events, |k| matches!(k, EventKind::GripSecured { .. }))
+        .expect("the probe secures the grip");
+    let replace = first_time(&events, |k| {
+        matches!(
+            k,
+            EventKind::Transition {
+                to: Phase::Replace,
+                ..
+            }
+        )
+    })
+    .unwrap();
+    let load: Vec<_> = cycles
+        .iter()
+        .filter(|c| c.phase != Phase::Close && c.time < secured)
+        .collect();
+    assert!(!load.is_empty());
+    let load_start = load[0].time;
+    for c in &load {
+        let g = t.grip_nm;
+        assert_eq!(&c.limits[..3], &[Some(g), Some(g), Some(2.0 * g)], "{}", c.time);
+        if c.time <= load_start {
+            continue;
+        }
+        // Position commands ahead of the stopped fingers (their surfaces at 1.0, 1.1, 0.9).
+        assert!(c.mode[..3].iter().all(|&m| m == CommandMode::Position));
+        for (k, surface) in [1.0, 1.1, 0.9].into_iter().enumerate() {
+            assert!(
+                (c.value[k] - (surface + t.lead_rad)).abs() < 1e-9,
+                "finger {k} at {}: {}",
+                c.time,
+                c.value[k]
+            );
+        }
+    }
+    let secure = t.grip_nm * t.coupling.safety;
+    for c in cycles.iter().filter(|c| c.time >= secured && c.time < replace) {
+        for (k, share) in [1.0, 1.0, 2.0].into_iter().enumerate() {
+            let l = c.limits[k].unwrap();
+            // The palm reads 1 g at rest: the carry's scaling is 1 (within the gravity unit).
+            assert!((l / (secure * share) - 1.0).abs() < 1e-3, "{} {l}", c.time);
+        }
+    }
+    let unload: Vec<f64> = cycles
+        .iter()
+        .filter(|c| c.phase == Phase::Unload)
+        .map(|c| c.limits[0].unwrap())
+        .collect();
+    assert!(unload.len() > 2);
+    assert!(unload.windows(2).all(|w| w[1] <= w[0]), "{unload:?}");
+    assert!(*unload.last().unwrap() < 0.35 * unload[0], "{unload:?}");
+    let open: Vec<_> = cycles
+        .iter()
+        .filter(|c| matches!(c.phase, Phase::Open | Phase::Done))
+        .collect();
+    assert!(!open.is_empty());
+    assert!(
+        open.iter()
+            .all(|c| c.limits[..3].iter().all(|l| *l == Some(f64::INFINITY)))
+    );
+    assert!(cycles.iter().all(|c| c.cap.is_none()), "the fingers stopped");
+}
+
+/// Its pair: the same grip while the object slides along the fingers in the probe raises the
+/// limit on every slip, by the coupling's factor, never past `max_nm`, and is secured higher
+/// than on the held object.
+#[test]
+fn a_torque_limited_grip_raises_its_limit_while_the_object_slides() {
+    let (cfg, t) = torque_limited(20.0);
+    let held = Script {
+        slip: None,
+        ..Script::default()
+    };
+    let (_, report) = drive(ScriptedHand::new(20.0, held).compliant(), cfg.clone(), 20.0, 3.0, 10.0);
+    let settled = first_time(&report.events, |k| matches!(k, EventKind::Settled)).unwrap();
+    let start = settled + 0.1;
+    let sliding = Script {
+        slip: None,
+        slide: Some((start, 0.3, 1.0)),
+        ..Script::default()
+    };
+    let hand = ScriptedHand::new(20.0, sliding).compliant();
+    let (cycles, report) = drive(hand, cfg, 20.0, 3.0, 10.0);
+    let (slips, secured) = grip_events(&report.events);
+    assert!(!slips.is_empty(), "{:?}", report.events);
+    let secured = secured.expect("secured after the slide").0;
+    assert!(secured > start + 0.3);
+    let at = |time: f64| {
+        cycles
+            .iter()
+            .find(|c| (c.time - time).abs() < 1e-9)
+            .unwrap()
+            .limits[0]
+            .unwrap()
+    };
+    let before = at(slips[0].0 - 0.05);
+    assert_eq!(before, t.grip_nm);
+    let probed = at(secured - 0.05);
+    let raises = (probed / t.grip_nm).ln() / t.coupling.raise.ln();
+    assert!(raises > 0.99, "the limit rose {raises} times");
+    assert!(probed <= t.max_nm);
+    assert!(at(secured) > t.grip_nm * t.coupling.safety, "secured at {}", at(secured));
+}
+
+/// The crush guard: rigid fingers that keep closing as commanded while their pressure rises
+/// are an object that gives. The limit is capped where it was when they felt it, and the
+/// object's slide in the probe does not raise it past the cap.
+#[test]
+fn the_crush_guard_caps_the_limit_when_the_object_gives() {
+    let (mut cfg, mut t) = torque_limited(20.0);
+    t.guard_rad = Some(0.05);
+    cfg.variant.grip = GripLaw::TorqueLimited(t);
+    let script = Script {
+        slip: None,
+        slide: Some((1.5, 1.0, 1.0)),
+        ..Script::default()
+    };
+    // Rigid fingers: they follow the command's lead into the object.
+    let (cycles, _) = drive(ScriptedHand::new(20.0, script), cfg, 20.0, 30.0, 4.0);
+    let capped: Vec<_> = cycles.iter().filter(|c| c.cap.is_some()).collect();
+    assert!(!capped.is_empty(), "the guard never fired");
+    let cap = capped[0].cap.unwrap();
+    assert_eq!(cap, t.grip_nm, "capped at the contact grip");
+    assert!(
+        cycles
+            .iter()
+            .filter(|c| c.phase != Phase::Close)
+            .all(|c| c.limits[0].is_some_and(|l| l <= cap + 1e-12)),
+        "the limit rose past the cap"
+    );
+    // Without the guard the same run is never capped.
+    let (cfg, _) = torque_limited(20.0);
+    let (cycles, _) = drive(ScriptedHand::new(20.0, script), cfg, 20.0, 30.0, 4.0);
+    assert!(cycles.iter().all(|c| c.cap.is_none()));
 }

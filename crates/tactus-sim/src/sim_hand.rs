@@ -87,6 +87,9 @@ pub struct SimHand {
     targets: Vec<f64>,
     /// Each motor's load as its servo reports it (N m): the drive, for a Dynamixel.
     load: Vec<f64>,
+    /// Each motor's torque limit as its register holds it (N m): the stall torque until a
+    /// command writes another.
+    limit: Vec<f64>,
     sampler: Option<Sampler>,
     sensors: Sensors,
     /// The sensors' noise stream.
@@ -113,6 +116,7 @@ impl SimHand {
         let command = HandCommand::for_spec(&scene.spec);
         let incoming = command.clone();
         let targets = vec![0.0; scene.spec.actuators.len()];
+        let limit = scene.index.motors.iter().map(|m| m.torque[1]).collect();
         Self {
             scene,
             data,
@@ -120,6 +124,7 @@ impl SimHand {
             command,
             incoming,
             load: targets.clone(),
+            limit,
             targets,
             sampler: None,
             sensors: Sensors::Real,
@@ -356,7 +361,19 @@ impl SimHand {
         self.data.time()
     }
 
-    /// Back to the scene's initial state, motors holding position 0.
+    /// The torque limit motor `i`'s register holds (N m, joint units): its stall torque until
+    /// a command writes another, then that command's limit on the register's steps.
+    pub fn torque_limit(&self, i: usize) -> f64 {
+        self.limit[i]
+    }
+
+    /// Motor `i`'s load as its servo reports it after the last step (N m): the drive, for a
+    /// Dynamixel.
+    pub fn motor_load(&self, i: usize) -> f64 {
+        self.load[i]
+    }
+
+    /// Back to the scene's initial state, motors holding position 0 at full torque.
     pub fn reset(&mut self) {
         self.data.reset();
         if let Some(weld) = self.scene.index.wrist_weld {
@@ -365,6 +382,9 @@ impl SimHand {
         self.command = HandCommand::for_spec(&self.scene.spec);
         self.targets.iter_mut().for_each(|t| *t = 0.0);
         self.load.iter_mut().for_each(|l| *l = 0.0);
+        for (l, m) in self.limit.iter_mut().zip(&self.scene.index.motors) {
+            *l = m.torque[1];
+        }
         self.peak_contact = 0.0;
         self.accel_lp = None;
         if let Some(s) = self.sampler.as_mut() {
@@ -453,7 +473,13 @@ impl SimHand {
             let q = self.data.qpos()[m.qpos];
             let v = self.data.qvel()[m.dof];
             let value = self.command.value[i];
+            // The torque-limit register caps the output both ways, whatever the error.
             let [lo, hi] = m.torque;
+            let (lo, hi) = if self.limit[i] < hi {
+                (lo.max(-self.limit[i]), self.limit[i])
+            } else {
+                (lo, hi)
+            };
             let (u, load) = match self.command.mode[i] {
                 CommandMode::Position => model.servo.output(value - q, 0.0, v, lo, hi),
                 CommandMode::Velocity => {
@@ -853,7 +879,21 @@ impl Hand for SimHand {
         }
         self.incoming.mode.copy_from_slice(&command.mode);
         self.incoming.value.copy_from_slice(&command.value);
+        self.incoming.torque_limit.clear();
+        self.incoming
+            .torque_limit
+            .extend_from_slice(&command.torque_limit);
         self.incoming.validate_and_clamp(spec)?;
+        // A limit written takes the register's nearest step, never above the motor's torque.
+        let motors = self.scene.hand.motors.iter().zip(&self.scene.index.motors);
+        for (i, (model, m)) in motors.enumerate() {
+            if let Some(l) = self.incoming.limit(i) {
+                self.limit[i] = model
+                    .limit_register
+                    .map_or(l, |r| r.quantise(l))
+                    .min(m.torque[1]);
+            }
+        }
         for (i, m) in self.scene.index.motors.iter().enumerate() {
             let entering_velocity = self.incoming.mode[i] == CommandMode::Velocity
                 && self.command.mode[i] != CommandMode::Velocity;

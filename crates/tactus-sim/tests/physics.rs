@@ -185,6 +185,7 @@ fn the_hand_trait_reads_and_refuses_bad_commands() {
     command.set(1, tactus_core::CommandMode::Position, f64::NAN);
     assert!(sim.command(&command).is_err());
     let short = tactus_core::HandCommand {
+        torque_limit: vec![],
         mode: vec![],
         value: vec![],
     };

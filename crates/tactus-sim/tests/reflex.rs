@@ -572,3 +572,75 @@ fn an_impedance_wrist_springs_to_its_target_and_yields_to_the_table() {
     };
     assert!(sim.set_wrist_impedance(Some(bad)).is_err());
 }
+
+/// The ReFlex TakkTile 2 with its MX-28s as the hand file gives them, standing over the water
+/// bottle, its fingers open.
+fn reflex2_over_bottle() -> SimHand {
+    let mut sim = hand("reflex2", Some("water_bottle"));
+    let catalog = Catalog::default_catalog().unwrap();
+    let bottle = catalog.get("water_bottle").unwrap();
+    sim.set_object_pose(&bottle.resting_pose(UnitQuaternion::identity(), 0.0, 0.0, 0.0))
+        .unwrap();
+    sim.teleport_wrist(&palm_down(bottle.size().z + 0.012));
+    sim.step_for(0.3);
+    sim
+}
+
+/// Winds the three fingers to a target far past the bottle, each under `limit` (N m) if given,
+/// for `seconds`; returns each finger's largest load and its last force on the bottle.
+fn squeeze_bottle(sim: &mut SimHand, limit: Option<f64>, seconds: f64) -> ([f64; 3], [f64; 3]) {
+    let mut c = HandCommand::for_spec(sim.spec());
+    for i in 0..3 {
+        c.set(i, CommandMode::Position, 2.8);
+        c.set_limit(i, limit);
+    }
+    c.set(3, CommandMode::Position, 0.0);
+    sim.command(&c).unwrap();
+    let mut peak = [0.0f64; 3];
+    let steps = (seconds / sim.scene().options.timestep).round() as usize;
+    for _ in 0..steps {
+        sim.step();
+        for (i, p) in peak.iter_mut().enumerate() {
+            *p = p.max(sim.motor_load(i).abs());
+        }
+    }
+    let mut force = [0.0; 4];
+    sim.forces_on_object(&mut force);
+    (peak, [force[0], force[1], force[2]])
+}
+
+#[test]
+fn a_torque_limited_mx28_presses_no_harder_than_its_register_allows() {
+    let mut free = reflex2_over_bottle();
+    let (free_load, free_force) = squeeze_bottle(&mut free, None, 1.5);
+    let mut limited = reflex2_over_bottle();
+    let (load, force) = squeeze_bottle(&mut limited, Some(0.2), 1.5);
+    // 0.2 N m takes the register's 58th step of 3.55 N m / 1023.
+    let step = 58.0 * 2.5 * 1.42 / 1023.0;
+    for i in 0..3 {
+        assert!((limited.torque_limit(i) - step).abs() < 1e-12);
+        assert!(load[i] <= step + 1e-12, "finger {i}: load {} over {step}", load[i]);
+        // Stalled against the bottle, the servo drives at its limit ...
+        assert!((load[i] - step).abs() < 1e-9, "finger {i}: load {}", load[i]);
+        // ... where the unlimited one saturates at its stall torque and presses far harder.
+        assert!(free_load[i] > 3.0, "finger {i}: free load {}", free_load[i]);
+        assert!(
+            force[i] < free_force[i] / 5.0,
+            "finger {i}: {} N limited, {} N free",
+            force[i],
+            free_force[i]
+        );
+    }
+    assert!(
+        (free.torque_limit(0) - 3.55).abs() < 1e-9,
+        "full torque unless a limit is written"
+    );
+    // The register keeps what was written: a command that writes no limit leaves it.
+    let (load, _) = squeeze_bottle(&mut limited, None, 0.3);
+    assert!(load.iter().all(|&l| l <= step + 1e-12), "{load:?}");
+    // Written again, the limit changes; a reset restores the stall torque.
+    squeeze_bottle(&mut limited, Some(1.0), 0.3);
+    assert!((limited.torque_limit(0) - 288.0 * 3.55 / 1023.0).abs() < 1e-12);
+    limited.reset();
+    assert!((limited.torque_limit(2) - 3.55).abs() < 1e-9);
+}

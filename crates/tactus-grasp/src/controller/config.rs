@@ -236,6 +236,9 @@ pub enum GripLaw {
     /// Tactus: the load-coupled grip regulated on each finger's summed pressure, a target well
     /// below saturation, with a bounded step. See [`Regulation`].
     Regulated(Regulation),
+    /// Tactus: the grip is the finger servos' torque limit (the MX-28's Torque Limit register),
+    /// low while closing, raised in the probe lift while the object slips. See [`TorqueLimit`].
+    TorqueLimited(TorqueLimit),
 }
 
 impl GripLaw {
@@ -246,6 +249,88 @@ impl GripLaw {
             GripLaw::Paper => None,
             GripLaw::LoadCoupled(l) => Some(l),
             GripLaw::Regulated(r) => Some(&r.coupling),
+            GripLaw::TorqueLimited(t) => Some(&t.coupling),
+        }
+    }
+
+    /// The torque limit of a grip held by one.
+    pub fn torque_limit(&self) -> Option<&TorqueLimit> {
+        match self {
+            GripLaw::TorqueLimited(t) => Some(t),
+            _ => None,
+        }
+    }
+}
+
+/// The constants of [`GripLaw::TorqueLimited`].
+///
+/// A position servo pressing on an object presses with its stiffness times the lead of its
+/// command, up to its torque limit; a Dynamixel's Torque Limit register caps the output (the
+/// PWM duty) whatever the lead (ROBOTIS e-manual, MX-28, control table address 34). The grip
+/// then is the limit, not a pressure the pads must read: each engaged finger's command is kept
+/// `lead_rad` ahead of its measured angle (more than the limit over the servo's stiffness), so
+/// the servo presses at its limit, and the limit is what the controller sets. It closes at
+/// `close_nm`, which also bounds the closing speed (the duty left after the motor's back-EMF),
+/// holds at `grip_nm` from contact, and in the probe lift multiplies the limit by the
+/// coupling's `raise` on every slip the coupling's cues see (and by the Weber slip's factor if
+/// `weber_slip`), up to `max_nm`; secured, it is the probe's limit times `safety`, scaled with
+/// the accelerometer's specific force in the carry. In Unload the limit falls to zero with
+/// `F_des`, and the open hand gets its full torque back. The crush guard caps the limit where
+/// a finger felt the object give: a finger that closed `guard_rad` past its angle at contact
+/// while its largest cell rose `guard_counts` above its contact reading.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct TorqueLimit {
+    /// Each finger motor's limit while it closes (N m, joint units).
+    pub close_nm: f64,
+    /// The limit from contact until the probe (N m) ...
+    pub grip_nm: f64,
+    /// ... times the other engaged fingers' number for this finger (a row of `F`), which
+    /// presses against all of them (the ReFlex's thumb, 2).
+    pub opposing: Option<usize>,
+    /// The largest limit the probe and the carry may set (N m; a hand clamps to its stall
+    /// torque).
+    pub max_nm: f64,
+    /// How far an engaged finger's command is kept ahead of its measured angle (rad).
+    pub lead_rad: f64,
+    /// Load ends once every engaged finger moved less than this since the last sample (rad),
+    /// for [`Variant::stable_samples`] samples.
+    pub settle_rad: f64,
+    /// The crush guard: how far a finger may close past its angle at contact (rad) ...
+    pub guard_rad: Option<f64>,
+    /// ... while its largest cell rises this far above its contact reading (counts).
+    pub guard_counts: f64,
+    /// Probe, slip cue, raise factor, safety margin and carry scaling as
+    /// [`GripLaw::LoadCoupled`]'s, applied to the limit (its `initial_margin` and `ceiling`
+    /// are not used).
+    pub coupling: LoadCoupling,
+}
+
+impl Default for TorqueLimit {
+    /// Estimates for the ReFlex's MX-28 (30.8 N m/rad, 0.88 N m s/rad and 3.55 N m in joint
+    /// units; `assets/hands/reflex2.toml`) and its finger's return spring (0.03 N m/rad from
+    /// -0.3 rad, about 0.05 N m half closed; `reflex_hand.xml`): closing at 0.3 N m the finger
+    /// turns at most (0.3 - 0.05) / 0.88 = 0.28 rad/s, and a finger stalled on an object
+    /// presses with what the limit leaves after the spring, 0.25 N m, 2.5-5 N at a contact
+    /// 50-100 mm from its joint. 0.12 N m holds a 60 g cup (0.6 N; 0.07 N m over the spring
+    /// presses 0.7-1.4 N a finger, twice that on the thumb, friction 0.6). The command's lead,
+    /// 0.15 rad, asks for 4.6 N m, past the stall torque, so the servo always presses at its
+    /// limit. The coupling raises by half on each slip, so 9 slips reach the stall torque.
+    fn default() -> Self {
+        Self {
+            close_nm: 0.3,
+            grip_nm: 0.12,
+            opposing: Some(2),
+            max_nm: 3.55,
+            lead_rad: 0.15,
+            settle_rad: 0.005,
+            guard_rad: None,
+            guard_counts: 20.0,
+            coupling: LoadCoupling {
+                raise: 1.5,
+                weber_slip: true,
+                ..LoadCoupling::default()
+            },
         }
     }
 }
@@ -744,9 +829,37 @@ impl ControllerConfig {
                 ));
             }
         }
+        if let GripLaw::TorqueLimited(t) = v.grip {
+            if let Some(k) = t.opposing
+                && k >= self.hand.fingers.len()
+            {
+                return Err(bad(
+                    "variant.grip.opposing",
+                    k,
+                    "names no finger of hand.fingers (rows count from 0)",
+                ));
+            }
+            positive("variant.grip.close_nm", t.close_nm)?;
+            positive("variant.grip.grip_nm", t.grip_nm)?;
+            if !(t.max_nm.is_finite() && t.max_nm >= t.grip_nm) {
+                return Err(bad(
+                    "variant.grip.max_nm",
+                    t.max_nm,
+                    "must be a finite torque of at least grip_nm",
+                ));
+            }
+            positive("variant.grip.lead_rad", t.lead_rad)?;
+            positive("variant.grip.settle_rad", t.settle_rad)?;
+            if let Some(g) = t.guard_rad {
+                positive("variant.grip.guard_rad", g)?;
+            }
+            non_negative("variant.grip.guard_counts", t.guard_counts)?;
+        }
         if let Some(l) = v.grip.coupling().copied() {
             let key = |name: &str| match v.grip {
-                GripLaw::Regulated(_) => format!("variant.grip.coupling.{name}"),
+                GripLaw::Regulated(_) | GripLaw::TorqueLimited(_) => {
+                    format!("variant.grip.coupling.{name}")
+                }
                 _ => format!("variant.grip.{name}"),
             };
             for (name, value) in [
@@ -911,6 +1024,39 @@ mod tests {
         assert_eq!(cfg.variant.grip, GripLaw::Regulated(Regulation::default()));
         assert!(cfg.variant.grip.coupling().is_some());
         assert!(GripLaw::Paper.coupling().is_none());
+    }
+
+    #[test]
+    fn the_torque_limited_variant_file_is_the_torque_limit_defaults() {
+        let text = include_str!("../../../../configs/variants/torque_limited.toml");
+        let cfg = ControllerConfig::from_toml(text).unwrap();
+        assert_eq!(
+            cfg.variant.grip,
+            GripLaw::TorqueLimited(TorqueLimit::default())
+        );
+        assert!(cfg.variant.grip.coupling().is_some());
+        assert!(GripLaw::Paper.torque_limit().is_none());
+        let with = |f: &dyn Fn(&mut TorqueLimit)| {
+            let mut t = TorqueLimit::default();
+            f(&mut t);
+            let mut c = ControllerConfig::default();
+            c.variant.grip = GripLaw::TorqueLimited(t);
+            c.validate().map_err(|e| e.to_string())
+        };
+        with(&|_| {}).unwrap();
+        for (key, e) in [
+            ("close_nm", with(&|t| t.close_nm = 0.0)),
+            ("grip_nm", with(&|t| t.grip_nm = f64::NAN)),
+            ("max_nm", with(&|t| t.max_nm = t.grip_nm / 2.0)),
+            ("lead_rad", with(&|t| t.lead_rad = -0.1)),
+            ("settle_rad", with(&|t| t.settle_rad = 0.0)),
+            ("guard_rad", with(&|t| t.guard_rad = Some(0.0))),
+            ("opposing", with(&|t| t.opposing = Some(3))),
+            ("coupling.raise", with(&|t| t.coupling.raise = 0.9)),
+        ] {
+            let e = e.unwrap_err();
+            assert!(e.contains(&format!("variant.grip.{key}")), "{key}: {e}");
+        }
     }
 
     #[test]

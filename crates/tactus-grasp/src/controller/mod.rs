@@ -47,7 +47,7 @@ use tactus_core::{CommandMode, CoreError, HandCommand, HandReading, HandSpec};
 
 pub use config::{
     ControllerConfig, FingerBinding, GripLaw, HandBinding, LoadCoupling, PlacementDetector,
-    Regulation, Sensing, SlipResponse, Table21, Variant,
+    Regulation, Sensing, SlipResponse, Table21, TorqueLimit, Variant,
 };
 pub use event::{Cause, Command, Event, EventKind, Phase, PlacementCue};
 pub use law::SlipCheck;
@@ -67,7 +67,7 @@ pub const PAPER_RATE_HZ: f64 = 20.0;
 fn full_scale(grip: &GripLaw, finger: &signals::FingerLayout) -> f64 {
     match grip {
         GripLaw::Regulated(r) => r.ceiling,
-        GripLaw::Paper | GripLaw::LoadCoupled(_) => finger.max_count,
+        GripLaw::Paper | GripLaw::LoadCoupled(_) | GripLaw::TorqueLimited(_) => finger.max_count,
     }
 }
 
@@ -99,8 +99,13 @@ struct FingerState {
     /// `sums_at`).
     sums: [f64; Regulation::MAX_HOLD],
     sums_at: usize,
-    /// The finger motor's position at the last sample (rad, the reading's).
+    /// The finger motor's position at the last sample (rad, the reading's), and at the one
+    /// before.
     position: f64,
+    last_position: f64,
+    /// Torque-limited grip: the motor's position and the largest cell at contact.
+    contact_position: f64,
+    contact_obs: f64,
     /// `F_obs` of the finger's last samples (a ring, newest at `peaks_at`), for
     /// [`Variant::law_hold_samples`].
     peaks: [f64; Regulation::MAX_HOLD],
@@ -125,6 +130,9 @@ impl FingerState {
         sums: [0.0; Regulation::MAX_HOLD],
         sums_at: 0,
         position: 0.0,
+        last_position: 0.0,
+        contact_position: 0.0,
+        contact_obs: 0.0,
         peaks: [0.0; Regulation::MAX_HOLD],
         peaks_at: 0,
     };
@@ -157,6 +165,11 @@ pub struct Controller {
     quiet: u32,
     /// Hand time of the Settled event (the probe's start).
     settled_at: f64,
+    /// Torque-limited grip: the limit the fingers hold at (N m, before the opposing finger's
+    /// share), the one the probe secured, and the crush guard's cap on both.
+    limit: f64,
+    limit_secured: f64,
+    limit_cap: f64,
     gain_scale: f64,
     events: Vec<Event>,
     dropped_events: u64,
@@ -262,6 +275,9 @@ impl Controller {
             grip_secured: false,
             quiet: 0,
             settled_at: 0.0,
+            limit: 0.0,
+            limit_secured: 0.0,
+            limit_cap: f64::INFINITY,
             gain_scale,
             events: Vec::with_capacity(2 * nf + 8),
             dropped_events: 0,
@@ -294,6 +310,9 @@ impl Controller {
         self.last_slip = SlipCheck::default();
         self.grip_secured = false;
         self.quiet = 0;
+        self.limit = 0.0;
+        self.limit_secured = 0.0;
+        self.limit_cap = f64::INFINITY;
         self.events.clear();
         self.fresh = false;
         if let Some(m) = self.monitor.as_mut() {
@@ -509,6 +528,7 @@ impl Controller {
         }
         for (f, l) in self.fingers.iter_mut().zip(&self.layout.fingers) {
             f.u = 0.0;
+            f.last_position = f.position;
             f.position = reading.actuators.position[l.actuator];
         }
         if self.pending_open {
@@ -632,6 +652,9 @@ impl Controller {
     /// (not the measured one: see the module's doc) moves by `u_i`. Returns whether every
     /// engaged finger was inside the window.
     fn apply_law(&mut self) -> bool {
+        if let GripLaw::TorqueLimited(tl) = self.cfg.variant.grip {
+            return self.hold_at_limit(&tl);
+        }
         let t = &self.cfg.table_2_1;
         let regulated = match self.cfg.variant.grip {
             GripLaw::Regulated(r) => Some(r),
@@ -677,6 +700,68 @@ impl Controller {
         all_inside
     }
 
+    /// The torque-limited grip's law ([`GripLaw::TorqueLimited`]): every engaged finger's
+    /// command is kept `lead_rad` ahead of its measured angle, so its servo presses at the
+    /// limit. Returns whether every engaged finger moved less than `settle_rad` since the last
+    /// sample. Until the probe secures the grip, the crush guard caps the limit at its value
+    /// when a finger closes on past its contact angle while its pressure rises.
+    fn hold_at_limit(&mut self, tl: &TorqueLimit) -> bool {
+        let mut all_still = true;
+        let mut gave = false;
+        for ((f, l), &obs) in self
+            .fingers
+            .iter_mut()
+            .zip(&self.layout.fingers)
+            .zip(self.signals.f_obs())
+        {
+            if !f.engaged {
+                f.u = 0.0;
+                continue;
+            }
+            all_still &= (f.position - f.last_position).abs() < tl.settle_rad;
+            gave |= tl.guard_rad.is_some_and(|g| {
+                f.position - f.contact_position > g && obs > f.contact_obs + tl.guard_counts
+            });
+            let target = (f.position + tl.lead_rad).clamp(l.lower, l.upper);
+            f.u = target - f.target;
+            f.target = target;
+            f.drive = Drive::Holding;
+        }
+        if gave && !self.grip_secured && self.limit_cap.is_infinite() {
+            self.limit_cap = self.limit;
+        }
+        all_still
+    }
+
+    /// The torque limit the command writes to finger `i`'s motor, for a torque-limited grip
+    /// (none otherwise): `close_nm` until every finger has stopped, the grip's limit (times the opposing
+    /// finger's share) while it holds, falling to zero with `F_des` in Unload, and the full
+    /// torque once the hand opens.
+    fn finger_limit(&self, i: usize) -> Option<f64> {
+        let tl = self.cfg.variant.grip.torque_limit()?;
+        let f = &self.fingers[i];
+        let share = match tl.opposing {
+            Some(k) if k == i => self
+                .engaged
+                .iter()
+                .filter(|&&e| e)
+                .count()
+                .saturating_sub(1)
+                .max(1) as f64,
+            _ => 1.0,
+        };
+        let held = self.limit.min(self.limit_cap) * share;
+        Some(match (self.phase, f.drive) {
+            (Phase::Open | Phase::Done, _) | (_, Drive::Opening) => f64::INFINITY,
+            (Phase::Close, _) => tl.close_nm,
+            (Phase::Unload, _) if f.f_des_at_unload > 0.0 => {
+                held * (f.f_des / f.f_des_at_unload).clamp(0.0, 1.0)
+            }
+            (Phase::Unload, _) => 0.0,
+            _ => held,
+        })
+    }
+
     fn close(&mut self, t: f64, reading: &HandReading) {
         let s = self.cfg.sensing;
         // The angle the velocity command has reached since the last sample (none before the
@@ -709,6 +794,8 @@ impl Controller {
                     // regulated grip did not ask for: start from the finger's own angle.
                     f.target = (pos + r.contact_lead).clamp(lower, upper).min(commanded);
                 }
+                f.contact_position = pos;
+                f.contact_obs = obs;
                 self.engaged[i] = true;
                 self.push(
                     t,
@@ -738,6 +825,10 @@ impl Controller {
                 GripLaw::Paper => self.history.max() * self.cfg.variant.grip_margin,
                 GripLaw::LoadCoupled(l) => self.history.max() * l.initial_margin,
                 GripLaw::Regulated(r) => r.initial_grip,
+                GripLaw::TorqueLimited(tl) => {
+                    self.limit = tl.grip_nm;
+                    self.history.max()
+                }
             };
             let grip = self.cfg.variant.grip;
             let opposing = match grip {
@@ -872,6 +963,11 @@ impl Controller {
     fn raise_grip(&mut self, factor: f64, ceiling: f64) -> f64 {
         let mut f_des = 0.0;
         let grip = self.cfg.variant.grip;
+        if let Some(tl) = grip.torque_limit() {
+            // A torque-limited grip rises through its limit.
+            self.limit = (self.limit * factor).min(tl.max_nm).min(self.limit_cap);
+            self.limit_secured = (self.limit_secured * factor).min(tl.max_nm);
+        }
         for (f, l) in self.fingers.iter_mut().zip(&self.layout.fingers) {
             let cap = full_scale(&grip, l) * ceiling.min(1.0);
             f.f_des = (f.f_des * factor).min(cap);
@@ -962,6 +1058,10 @@ impl Controller {
                     f.f_des = f.f_secured;
                     f_des = f.f_des;
                 }
+                if let Some(tl) = grip.torque_limit() {
+                    self.limit_secured = (self.limit * l.safety).min(tl.max_nm);
+                    self.limit = self.limit_secured.min(self.limit_cap);
+                }
                 self.push(t, EventKind::GripSecured { f_des });
             }
             return;
@@ -975,6 +1075,11 @@ impl Controller {
         let grip = self.cfg.variant.grip;
         for (f, fl) in self.fingers.iter_mut().zip(&self.layout.fingers) {
             f.f_des = (f.f_secured * ratio).min(full_scale(&grip, fl) * l.ceiling);
+        }
+        if let Some(tl) = grip.torque_limit() {
+            self.limit = (self.limit_secured * ratio)
+                .min(tl.max_nm)
+                .min(self.limit_cap);
         }
     }
 
@@ -1058,6 +1163,11 @@ impl Controller {
 
     fn write_command(&self, command: &mut HandCommand) {
         let tb = &self.cfg.table_2_1;
+        if self.cfg.variant.grip.torque_limit().is_some() {
+            for (i, l) in self.layout.fingers.iter().enumerate() {
+                command.set_limit(l.actuator, self.finger_limit(i));
+            }
+        }
         for (f, l) in self.fingers.iter().zip(&self.layout.fingers) {
             let (mode, value) = match f.drive {
                 Drive::Closing => (CommandMode::Velocity, tb.v_close),
@@ -1126,6 +1236,18 @@ impl Controller {
     /// Whether finger `i` made contact in Close and is controlled.
     pub fn engaged(&self, i: usize) -> bool {
         self.fingers[i].engaged
+    }
+
+    /// The torque limit finger `i`'s motor is told (N m; infinite: its full torque), for a
+    /// torque-limited grip.
+    pub fn torque_limit(&self, i: usize) -> Option<f64> {
+        self.finger_limit(i)
+    }
+
+    /// Whether the crush guard has capped a torque-limited grip's limit (at the value it
+    /// returns).
+    pub fn limit_cap(&self) -> Option<f64> {
+        self.limit_cap.is_finite().then_some(self.limit_cap)
     }
 
     /// Whether a load-coupled grip's probe has secured the grip (always false for the paper's

@@ -13,6 +13,7 @@ use tactus_core::SensorScale;
 
 use super::{
     Accelerometer, Axis, Closing, Coupling, Damping, Dynamixel, Encoder, GraspMode, HandModel,
+    TorqueRegister,
     Link, MotorModel, PadModel, PadSegment, Servo, TactileSensor,
 };
 use crate::error::SimError;
@@ -80,6 +81,7 @@ struct DynamixelFile {
     stall_torque: f64,
     no_load_speed_rpm: f64,
     gear_ratio: f64,
+    torque_limit_units: Option<u16>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -327,7 +329,7 @@ pub fn parse(text: &str, path: &Path) -> Result<HandModel, SimError> {
     let mut motors = Vec::with_capacity(f.motors.len());
     for (i, m) in f.motors.iter().enumerate() {
         let key = |k: &str| format!("motors[{i}].{k}");
-        let servo = *servos.get(m.servo.as_str()).ok_or_else(|| {
+        let (servo, limit_register) = *servos.get(m.servo.as_str()).ok_or_else(|| {
             c.err(
                 key("servo"),
                 format!(
@@ -343,6 +345,7 @@ pub fn parse(text: &str, path: &Path) -> Result<HandModel, SimError> {
             servo,
             max_velocity: c.positive(&key("max_velocity"), m.max_velocity)?,
             torque_limit: c.positive(&key("torque_limit"), m.torque_limit)?,
+            limit_register,
         });
     }
     c.unique("motors", motors.iter().map(|m| m.name.as_str()))?;
@@ -630,14 +633,22 @@ fn grasp_mode(
 
 /// A servo given either as joint-unit gains (`kp`, `kd`) or as a Dynamixel in its e-manual's
 /// terms (`dynamixel`), not both.
-fn servo(c: &Checker, k: &str, s: &ServoFile) -> Result<Servo, SimError> {
+/// With the servo, its torque-limit register when the file gives one.
+fn servo(
+    c: &Checker,
+    k: &str,
+    s: &ServoFile,
+) -> Result<(Servo, Option<TorqueRegister>), SimError> {
     let key = |f: &str| format!("servos.{k}.{f}");
     match (s.kp, s.kd, &s.dynamixel) {
-        (Some(kp), Some(kd), None) => Ok(Servo {
-            kp: c.positive(&key("kp"), kp)?,
-            kd: c.non_negative(&key("kd"), kd)?,
-            damping: Damping::InLoop,
-        }),
+        (Some(kp), Some(kd), None) => Ok((
+            Servo {
+                kp: c.positive(&key("kp"), kp)?,
+                kd: c.non_negative(&key("kd"), kd)?,
+                damping: Damping::InLoop,
+            },
+            None,
+        )),
         (None, None, Some(d)) => {
             let d = Dynamixel {
                 p_gain: c.positive(&key("dynamixel.p_gain"), d.p_gain)?,
@@ -646,8 +657,17 @@ fn servo(c: &Checker, k: &str, s: &ServoFile) -> Result<Servo, SimError> {
                 no_load_speed_rpm: c
                     .positive(&key("dynamixel.no_load_speed_rpm"), d.no_load_speed_rpm)?,
                 gear_ratio: c.positive(&key("dynamixel.gear_ratio"), d.gear_ratio)?,
+                torque_limit_units: match d.torque_limit_units {
+                    Some(0) => {
+                        return Err(c.err(
+                            key("dynamixel.torque_limit_units"),
+                            "a torque-limit register needs at least one unit",
+                        ));
+                    }
+                    u => u,
+                },
             };
-            Ok(d.servo())
+            Ok((d.servo(), d.torque_register()))
         }
         _ => Err(c.err(
             format!("servos.{k}"),

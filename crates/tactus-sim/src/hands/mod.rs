@@ -249,6 +249,11 @@ pub struct Dynamixel {
     pub no_load_speed_rpm: f64,
     /// Servo radians per joint radian (the hand driver's motor-to-joint gear ratio).
     pub gear_ratio: f64,
+    /// The units of the control table's Torque Limit register, which caps the output at that
+    /// share of the stall torque whatever the position error (1023 on the MX series, Protocol
+    /// 1, address 34), if the description gives it; without it a torque limit is taken as
+    /// commanded.
+    pub torque_limit_units: Option<u16>,
 }
 
 impl Dynamixel {
@@ -267,6 +272,43 @@ impl Dynamixel {
             kd: self.stall_torque / no_load * g2,
             damping: Damping::BackEmf,
         }
+    }
+
+    /// The servo's Torque Limit register in joint units, if the description gives its units:
+    /// full scale is the stall torque through the gear ratio.
+    pub fn torque_register(&self) -> Option<TorqueRegister> {
+        self.torque_limit_units.map(|units| TorqueRegister {
+            full_scale: self.stall_torque * self.gear_ratio,
+            units,
+        })
+    }
+}
+
+/// A servo's torque-limit register: `units` steps from no torque to `full_scale` (N m, joint
+/// units), the output capped at the step written whatever the position error.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TorqueRegister {
+    pub full_scale: f64,
+    pub units: u16,
+}
+
+impl TorqueRegister {
+    /// The register value a driver writes for a limit of `limit` N m: the nearest step, within
+    /// `0 ..= units` (a NaN writes 0).
+    pub fn value(&self, limit: f64) -> u16 {
+        let units = f64::from(self.units);
+        let v = (limit / self.full_scale * units).round();
+        if v.is_nan() { 0 } else { v.clamp(0.0, units) as u16 }
+    }
+
+    /// The limit register value `v` holds (N m).
+    pub fn torque(&self, v: u16) -> f64 {
+        f64::from(v.min(self.units)) / f64::from(self.units) * self.full_scale
+    }
+
+    /// The limit a servo applies when told `limit` N m: its register's nearest step.
+    pub fn quantise(&self, limit: f64) -> f64 {
+        self.torque(self.value(limit))
     }
 }
 
@@ -304,6 +346,9 @@ pub struct MotorModel {
     /// Largest torque the motor produces (N m, its stall torque); the scene sets the actuator's
     /// control range to it.
     pub torque_limit: f64,
+    /// The servo's torque-limit register, if it has one the description gives: a commanded
+    /// limit is quantised to its steps. Without one a limit is applied as commanded.
+    pub limit_register: Option<TorqueRegister>,
 }
 
 /// A coupling the MJCF makes (an equality constraint or a tendon), listed by `hand-check`.
@@ -475,6 +520,27 @@ impl HandModel {
 mod tests {
     use super::*;
     use tactus_core::Configuration;
+
+    #[test]
+    fn the_mx28_torque_limit_register_takes_1023_steps_of_the_stall_torque() {
+        let r = BuiltinHand::Reflex2.load().unwrap().motors[0]
+            .limit_register
+            .expect("the ReFlex's MX-28 has a Torque Limit register");
+        assert_eq!(r.units, 1023);
+        assert!((r.full_scale - 2.5 * 1.42).abs() < 1e-12, "{}", r.full_scale);
+        // 0.2 N m is 57.6 steps of 3.55 / 1023: the register takes 58.
+        assert_eq!(r.value(0.2), 58);
+        assert!((r.quantise(0.2) - 58.0 * 3.55 / 1023.0).abs() < 1e-12);
+        assert_eq!(r.value(0.2 - 0.4 * 3.55 / 1023.0), 57, "nearest, not up");
+        assert_eq!(r.value(100.0), 1023);
+        assert_eq!(r.value(-1.0), 0);
+        assert_eq!(r.value(f64::NAN), 0);
+        assert_eq!(r.torque(1023), r.full_scale);
+        assert_eq!(r.torque(5000), r.full_scale);
+        for v in [0u16, 1, 57, 512, 1023] {
+            assert_eq!(r.value(r.torque(v)), v);
+        }
+    }
 
     #[test]
     fn palm_pose_puts_the_grasp_centre_on_the_seed_point() {
