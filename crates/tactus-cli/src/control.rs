@@ -69,6 +69,12 @@ pub enum Command {
         /// Record every control cycle (pressures, acceleration, phase, commands, events) here.
         #[arg(long)]
         record: Option<PathBuf>,
+        /// Write the trial's ground truth at every physics step here as CSV (instead of
+        /// recording it): the script's stage, each finger's and the palm's normal force on the
+        /// object (N, every contact of the part), and each motor's torque limit and reported
+        /// load (N m).
+        #[arg(long, conflicts_with = "record")]
+        trace: Option<PathBuf>,
     },
     /// The pick-and-place table: randomised trials per object class, faithful against improved
     /// controller, written as CSV and printed.
@@ -158,6 +164,7 @@ pub fn run(command: Command) -> Result<()> {
             seed,
             index,
             record,
+            trace,
         } => run_one(
             hand.as_deref(),
             &object,
@@ -167,6 +174,7 @@ pub fn run(command: Command) -> Result<()> {
             seed,
             index,
             record.as_deref(),
+            trace.as_deref(),
         ),
         Command::Table(args) => table(&args),
         Command::Merge { shards, out } => merge(&shards, &out),
@@ -268,6 +276,7 @@ fn scenario(path: Option<&Path>) -> Result<PickPlaceConfig> {
 }
 
 #[allow(clippy::too_many_arguments)]
+#[allow(clippy::too_many_arguments)]
 fn run_one(
     hand: Option<&str>,
     object: &str,
@@ -277,6 +286,7 @@ fn run_one(
     seed: u64,
     index: u64,
     record: Option<&Path>,
+    trace: Option<&Path>,
 ) -> Result<()> {
     let mut cfg = scenario(config_path)?;
     if let Some(hand) = hand {
@@ -295,12 +305,47 @@ fn run_one(
         tactus_core::seed::sub_seed(seed, object),
         index,
     );
-    if let Some(p) = record
+    if let Some(p) = record.or(trace)
         && let Some(dir) = p.parent().filter(|d| !d.as_os_str().is_empty())
     {
         std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     }
-    let m = control::run_trial(&world, &cfg, &c, label, &setup, record)?;
+    let m = match trace {
+        Some(p) => {
+            let motors = world.scene.spec.actuators.len();
+            let parts = world.scene.spec.tactile.len() + 1;
+            let mut csv = String::from("time,stage");
+            for k in 0..parts {
+                if k + 1 < parts {
+                    csv.push_str(&format!(",force_{}", world.scene.spec.tactile[k].name));
+                } else {
+                    csv.push_str(",force_palm");
+                }
+            }
+            for a in &world.scene.spec.actuators {
+                csv.push_str(&format!(",limit_{0},load_{0}", a.name));
+            }
+            csv.push('\n');
+            let mut forces = vec![0.0; parts];
+            let mut tracer = |stage: control::ScriptStage, sim: &tactus_sim::SimHand| {
+                use std::fmt::Write;
+                sim.forces_on_object(&mut forces);
+                let _ = write!(csv, "{:.3},{}", sim.time(), stage.name());
+                for f in &forces {
+                    let _ = write!(csv, ",{f:.4}");
+                }
+                for i in 0..motors {
+                    let _ = write!(csv, ",{:.5},{:.5}", sim.torque_limit(i), sim.motor_load(i));
+                }
+                csv.push('\n');
+            };
+            let m = control::run_trial_traced(&world, &cfg, &c, label, &setup, &mut tracer)?;
+            std::fs::write(p, csv).with_context(|| format!("cannot write {}", p.display()))?;
+            println!("wrote the trace to {}", p.display());
+            m
+        }
+        None => control::run_trial(&world, &cfg, &c, label, &setup, record)?,
+    };
     println!("{}", serde_json::to_string_pretty(&m)?);
     println!(
         "{object} with the {label} controller: {}",

@@ -260,7 +260,12 @@ impl HandCommand {
                 got: self.torque_limit.len(),
             });
         }
-        for (i, (l, a)) in self.torque_limit.iter_mut().zip(&spec.actuators).enumerate() {
+        for (i, (l, a)) in self
+            .torque_limit
+            .iter_mut()
+            .zip(&spec.actuators)
+            .enumerate()
+        {
             if let Some(l) = l {
                 if l.is_nan() {
                     return Err(CoreError::NonFinite {
@@ -394,7 +399,11 @@ mod tests {
         d.copy_from(&c).unwrap();
         assert_eq!(d.limit(0), Some(0.25));
         d.copy_from(&HandCommand::for_spec(&s)).unwrap();
-        assert_eq!(d.limit(0), None, "a copy of a command without limits writes none");
+        assert_eq!(
+            d.limit(0),
+            None,
+            "a copy of a command without limits writes none"
+        );
         let mut wrong = HandCommand::for_spec(&s);
         wrong.torque_limit = vec![None, None];
         assert!(matches!(

@@ -974,7 +974,10 @@ fn a_torque_limited_grip_closes_holds_and_lets_go_at_its_limits() {
     let (cycles, report) = drive(hand, cfg, 20.0, 3.0, 10.0);
     assert_eq!(report.final_phase, Phase::Done, "{:?}", report.events);
     let events = report.events;
-    assert!(cycles.iter().all(|c| c.limits[3].is_none()), "preshape limited");
+    assert!(
+        cycles.iter().all(|c| c.limits[3].is_none()),
+        "preshape limited"
+    );
     let close: Vec<_> = cycles.iter().filter(|c| c.phase == Phase::Close).collect();
     assert!(close.len() > 2);
     for c in &close {
@@ -1000,7 +1003,12 @@ fn a_torque_limited_grip_closes_holds_and_lets_go_at_its_limits() {
     let load_start = load[0].time;
     for c in &load {
         let g = t.grip_nm;
-        assert_eq!(&c.limits[..3], &[Some(g), Some(g), Some(2.0 * g)], "{}", c.time);
+        assert_eq!(
+            &c.limits[..3],
+            &[Some(g), Some(g), Some(2.0 * g)],
+            "{}",
+            c.time
+        );
         if c.time <= load_start {
             continue;
         }
@@ -1016,7 +1024,10 @@ fn a_torque_limited_grip_closes_holds_and_lets_go_at_its_limits() {
         }
     }
     let secure = t.grip_nm * t.coupling.safety;
-    for c in cycles.iter().filter(|c| c.time >= secured && c.time < replace) {
+    for c in cycles
+        .iter()
+        .filter(|c| c.time >= secured && c.time < replace)
+    {
         for (k, share) in [1.0, 1.0, 2.0].into_iter().enumerate() {
             let l = c.limits[k].unwrap();
             // The palm reads 1 g at rest: the carry's scaling is 1 (within the gravity unit).
@@ -1040,7 +1051,10 @@ fn a_torque_limited_grip_closes_holds_and_lets_go_at_its_limits() {
         open.iter()
             .all(|c| c.limits[..3].iter().all(|l| *l == Some(f64::INFINITY)))
     );
-    assert!(cycles.iter().all(|c| c.cap.is_none()), "the fingers stopped");
+    assert!(
+        cycles.iter().all(|c| c.cap.is_none()),
+        "the fingers stopped"
+    );
 }
 
 /// Its pair: the same grip while the object slides along the fingers in the probe raises the
@@ -1053,7 +1067,13 @@ fn a_torque_limited_grip_raises_its_limit_while_the_object_slides() {
         slip: None,
         ..Script::default()
     };
-    let (_, report) = drive(ScriptedHand::new(20.0, held).compliant(), cfg.clone(), 20.0, 3.0, 10.0);
+    let (_, report) = drive(
+        ScriptedHand::new(20.0, held).compliant(),
+        cfg.clone(),
+        20.0,
+        3.0,
+        10.0,
+    );
     let settled = first_time(&report.events, |k| matches!(k, EventKind::Settled)).unwrap();
     let start = settled + 0.1;
     let sliding = Script {
@@ -1081,7 +1101,11 @@ fn a_torque_limited_grip_raises_its_limit_while_the_object_slides() {
     let raises = (probed / t.grip_nm).ln() / t.coupling.raise.ln();
     assert!(raises > 0.99, "the limit rose {raises} times");
     assert!(probed <= t.max_nm);
-    assert!(at(secured) > t.grip_nm * t.coupling.safety, "secured at {}", at(secured));
+    assert!(
+        at(secured) > t.grip_nm * t.coupling.safety,
+        "secured at {}",
+        at(secured)
+    );
 }
 
 /// The crush guard: rigid fingers that keep closing as commanded while their pressure rises

@@ -619,9 +619,17 @@ fn a_torque_limited_mx28_presses_no_harder_than_its_register_allows() {
     let step = 58.0 * 2.5 * 1.42 / 1023.0;
     for i in 0..3 {
         assert!((limited.torque_limit(i) - step).abs() < 1e-12);
-        assert!(load[i] <= step + 1e-12, "finger {i}: load {} over {step}", load[i]);
+        assert!(
+            load[i] <= step + 1e-12,
+            "finger {i}: load {} over {step}",
+            load[i]
+        );
         // Stalled against the bottle, the servo drives at its limit ...
-        assert!((load[i] - step).abs() < 1e-9, "finger {i}: load {}", load[i]);
+        assert!(
+            (load[i] - step).abs() < 1e-9,
+            "finger {i}: load {}",
+            load[i]
+        );
         // ... where the unlimited one saturates at its stall torque and presses far harder.
         assert!(free_load[i] > 3.0, "finger {i}: free load {}", free_load[i]);
         assert!(

@@ -29,7 +29,9 @@ use tactus_sim::{Catalog, HandModel, Scene};
 
 pub use config::PickPlaceConfig;
 pub use metrics::{ClassSummary, ClassTally, LOSS_STAGES, Tallies, groups, summaries};
-pub use trial::{ScriptStage, TrialMetrics, TrialSetup, World, run_trial};
+pub use trial::{
+    ScriptStage, StepTracer, TrialMetrics, TrialSetup, World, run_trial, run_trial_traced,
+};
 
 use crate::demo::{Budget, DemoContext};
 use crate::error::ExperimentError;

@@ -586,6 +586,28 @@ pub fn run_trial_watched(
     run_any_trial(world, cfg, controller, label, setup, extras)
 }
 
+/// What a traced trial is shown after every physics step: the script's stage and the
+/// simulation (to read its ground truth; a tracer must not change it).
+pub type StepTracer<'a> = &'a mut dyn FnMut(ScriptStage, &SimHand);
+
+/// [`run_trial`] (not recorded), showing `tracer` the simulation after every physics step, for
+/// ground truth a table does not keep (each finger's force on the object against its motor's
+/// torque limit). The trial is the same as untraced.
+pub fn run_trial_traced(
+    world: &World,
+    cfg: &PickPlaceConfig,
+    controller: &ControllerConfig,
+    label: &str,
+    setup: &TrialSetup,
+    tracer: StepTracer,
+) -> Result<TrialMetrics, ExperimentError> {
+    let extras = Extras {
+        tracer: Some(tracer),
+        ..Extras::default()
+    };
+    run_any_trial(world, cfg, controller, label, setup, extras)
+}
+
 /// [`run_trial`] with a fault injected into the hand's readings or commands.
 pub fn run_faulty_trial(
     world: &World,
@@ -600,17 +622,19 @@ pub fn run_faulty_trial(
         record,
         injection,
         watcher: None,
+        tracer: None,
     };
     run_any_trial(world, cfg, controller, label, setup, extras)
 }
 
 /// What a trial may do beyond the plain run: record its cycles, inject a fault, show a watcher
-/// its stages.
+/// its stages, show a tracer every physics step.
 #[derive(Default)]
 struct Extras<'a, 'w> {
     record: Option<&'a Path>,
     injection: Option<Injection>,
     watcher: Option<StageWatcher<'w>>,
+    tracer: Option<StepTracer<'w>>,
 }
 
 fn run_any_trial(
@@ -625,6 +649,7 @@ fn run_any_trial(
         record,
         injection,
         mut watcher,
+        mut tracer,
     } = extras;
     let spec = world.scene.spec.clone();
     let object = &world.object;
@@ -710,7 +735,7 @@ fn run_any_trial(
     };
     let mut shown = None;
     let report = runner.run_lockstep(&mut hand, &mut observer, cfg.max_cycles(), |h, dt| {
-        script.advance(h, dt, &watch, &mut monitor);
+        script.advance(h, dt, &watch, &mut monitor, &mut tracer);
         if let Some(w) = watcher.as_mut() {
             let stage = script.stage_label(h.inner().time());
             if shown != Some(stage)
@@ -814,6 +839,7 @@ impl Script<'_> {
         dt: f64,
         watch: &RefCell<Watch>,
         m: &mut Monitor,
+        tracer: &mut Option<StepTracer>,
     ) {
         if self.sim_error.is_some() {
             return;
@@ -846,6 +872,9 @@ impl Script<'_> {
             if let Err(e) = m.sample(sim, released) {
                 self.fail(e);
                 return;
+            }
+            if let Some(trace) = tracer.as_mut() {
+                trace(self.stage_label(t), sim);
             }
         }
         if let Err(e) = sim.check_stable() {

@@ -309,16 +309,17 @@ pub struct TorqueLimit {
 impl Default for TorqueLimit {
     /// Estimates for the ReFlex's MX-28 (30.8 N m/rad, 0.88 N m s/rad and 3.55 N m in joint
     /// units; `assets/hands/reflex2.toml`) and its finger's return spring (0.03 N m/rad from
-    /// -0.3 rad, about 0.05 N m half closed; `reflex_hand.xml`): closing at 0.3 N m the finger
-    /// turns at most (0.3 - 0.05) / 0.88 = 0.28 rad/s, and a finger stalled on an object
-    /// presses with what the limit leaves after the spring, 0.25 N m, 2.5-5 N at a contact
-    /// 50-100 mm from its joint. 0.12 N m holds a 60 g cup (0.6 N; 0.07 N m over the spring
+    /// -0.3 rad, about 0.05 N m half closed; `reflex_hand.xml`): closing at 0.6 N m the finger
+    /// turns at most (0.6 - 0.05) / 0.88 = 0.63 rad/s, so it reaches a cup's wall (some 2 rad
+    /// from open) within the arm's 4 s, and pressed 1.4-2.4 N a finger on it (seed 2, the
+    /// cup's trial 0, `tactus control run --trace`); at 0.3 N m it never reached it in 4 s, at
+    /// 1.0 N m it pressed 5 N. 0.12 N m holds a 60 g cup (0.6 N; 0.07 N m over the spring
     /// presses 0.7-1.4 N a finger, twice that on the thumb, friction 0.6). The command's lead,
     /// 0.15 rad, asks for 4.6 N m, past the stall torque, so the servo always presses at its
-    /// limit. The coupling raises by half on each slip, so 9 slips reach the stall torque.
+    /// limit. The coupling is [`LoadCoupling`]'s default (its centre-of-pressure cue alone).
     fn default() -> Self {
         Self {
-            close_nm: 0.3,
+            close_nm: 0.6,
             grip_nm: 0.12,
             opposing: Some(2),
             max_nm: 3.55,
@@ -326,11 +327,7 @@ impl Default for TorqueLimit {
             settle_rad: 0.005,
             guard_rad: None,
             guard_counts: 20.0,
-            coupling: LoadCoupling {
-                raise: 1.5,
-                weber_slip: true,
-                ..LoadCoupling::default()
-            },
+            coupling: LoadCoupling::default(),
         }
     }
 }

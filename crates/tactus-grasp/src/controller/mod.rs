@@ -783,7 +783,13 @@ impl Controller {
             );
             let pos = reading.actuators.position[actuator];
             let obs = self.signals.f_obs()[i];
-            let commanded = (self.fingers[i].target + step).clamp(lower, upper);
+            // A torque-limited grip closes by position, its command kept ahead of the finger
+            // (the limit sets the speed): a velocity command's target would run on ahead of a
+            // slow finger, and the hand, told to open, would first close on it at full torque.
+            let commanded = match self.cfg.variant.grip.torque_limit() {
+                Some(tl) => (pos + tl.lead_rad).clamp(lower, upper),
+                None => (self.fingers[i].target + step).clamp(lower, upper),
+            };
             self.fingers[i].target = commanded;
             if obs > s.contact_threshold {
                 let f = &mut self.fingers[i];
@@ -1169,7 +1175,9 @@ impl Controller {
             }
         }
         for (f, l) in self.fingers.iter().zip(&self.layout.fingers) {
+            let limited = self.cfg.variant.grip.torque_limit().is_some();
             let (mode, value) = match f.drive {
+                Drive::Closing if limited => (CommandMode::Position, f.target),
                 Drive::Closing => (CommandMode::Velocity, tb.v_close),
                 Drive::Opening => (CommandMode::Velocity, tb.v_open),
                 Drive::Holding => (CommandMode::Position, f.target),

@@ -13,8 +13,7 @@ use tactus_core::SensorScale;
 
 use super::{
     Accelerometer, Axis, Closing, Coupling, Damping, Dynamixel, Encoder, GraspMode, HandModel,
-    TorqueRegister,
-    Link, MotorModel, PadModel, PadSegment, Servo, TactileSensor,
+    Link, MotorModel, PadModel, PadSegment, Servo, TactileSensor, TorqueRegister,
 };
 use crate::error::SimError;
 use crate::tactile::{Readout, TactileParams};
@@ -634,11 +633,7 @@ fn grasp_mode(
 /// A servo given either as joint-unit gains (`kp`, `kd`) or as a Dynamixel in its e-manual's
 /// terms (`dynamixel`), not both.
 /// With the servo, its torque-limit register when the file gives one.
-fn servo(
-    c: &Checker,
-    k: &str,
-    s: &ServoFile,
-) -> Result<(Servo, Option<TorqueRegister>), SimError> {
+fn servo(c: &Checker, k: &str, s: &ServoFile) -> Result<(Servo, Option<TorqueRegister>), SimError> {
     let key = |f: &str| format!("servos.{k}.{f}");
     match (s.kp, s.kd, &s.dynamixel) {
         (Some(kp), Some(kd), None) => Ok((

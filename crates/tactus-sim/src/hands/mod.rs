@@ -298,7 +298,11 @@ impl TorqueRegister {
     pub fn value(&self, limit: f64) -> u16 {
         let units = f64::from(self.units);
         let v = (limit / self.full_scale * units).round();
-        if v.is_nan() { 0 } else { v.clamp(0.0, units) as u16 }
+        if v.is_nan() {
+            0
+        } else {
+            v.clamp(0.0, units) as u16
+        }
     }
 
     /// The limit register value `v` holds (N m).
@@ -527,7 +531,11 @@ mod tests {
             .limit_register
             .expect("the ReFlex's MX-28 has a Torque Limit register");
         assert_eq!(r.units, 1023);
-        assert!((r.full_scale - 2.5 * 1.42).abs() < 1e-12, "{}", r.full_scale);
+        assert!(
+            (r.full_scale - 2.5 * 1.42).abs() < 1e-12,
+            "{}",
+            r.full_scale
+        );
         // 0.2 N m is 57.6 steps of 3.55 / 1023: the register takes 58.
         assert_eq!(r.value(0.2), 58);
         assert!((r.quantise(0.2) - 58.0 * 3.55 / 1023.0).abs() < 1e-12);
