@@ -311,7 +311,7 @@ impl Default for TorqueLimit {
     /// units; `assets/hands/reflex2.toml`) and its finger's return spring (0.03 N m/rad from
     /// -0.3 rad, about 0.05 N m half closed; `reflex_hand.xml`): closing at 0.6 N m the finger
     /// turns at most (0.6 - 0.05) / 0.88 = 0.63 rad/s, so it reaches a cup's wall (some 2 rad
-    /// from open) within the arm's 4 s, and pressed 1.4-2.4 N a finger on it (seed 2, the
+    /// from open) within the arm's 4 s, and pressed at most 2.6 N a finger on it (seed 2, the
     /// cup's trial 0, `tactus control run --trace`); at 0.3 N m it never reached it in 4 s, at
     /// 1.0 N m it pressed 5 N. 0.12 N m holds a 60 g cup (0.6 N; 0.07 N m over the spring
     /// presses 0.7-1.4 N a finger, twice that on the thumb, friction 0.6). The command's lead,
