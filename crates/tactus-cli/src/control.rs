@@ -276,7 +276,6 @@ fn scenario(path: Option<&Path>) -> Result<PickPlaceConfig> {
 }
 
 #[allow(clippy::too_many_arguments)]
-#[allow(clippy::too_many_arguments)]
 fn run_one(
     hand: Option<&str>,
     object: &str,
