@@ -1049,17 +1049,11 @@ impl Script<'_> {
                 if open {
                     self.retreat(t)
                 } else if t >= back.end() {
-                    Stage::Lowering {
-                        descent: Descent {
-                            from: self.wrist,
-                            start: t,
-                            speed: cfg.lower_speed,
-                            ramp: cfg.lower_ramp,
-                            floor: self.pick.z - cfg.set_down_overtravel,
-                        },
-                        floor_since: None,
-                        guard: Some(sim.palm_pose().position().z - self.wrist.z),
-                    }
+                    self.lower(
+                        t,
+                        self.pick.z - cfg.set_down_overtravel,
+                        Some(sim.palm_pose().position().z - self.wrist.z),
+                    )
                 } else {
                     Stage::Returning { back }
                 }
@@ -1069,17 +1063,7 @@ impl Script<'_> {
                     m.end_carry();
                     self.requests.replace();
                     let floor = self.place_start.z - cfg.place_clearance - cfg.lower_overtravel;
-                    Stage::Lowering {
-                        descent: Descent {
-                            from: self.wrist,
-                            start: t,
-                            speed: cfg.lower_speed,
-                            ramp: cfg.lower_ramp,
-                            floor,
-                        },
-                        floor_since: None,
-                        guard: None,
-                    }
+                    self.lower(t, floor, None)
                 } else {
                     Stage::ToPlatform { carry }
                 }
@@ -1166,6 +1150,22 @@ impl Script<'_> {
             self.cfg.min_move_time,
         );
         Stage::ToHold { lift, carry }
+    }
+
+    /// Lowering from the wrist's present place at the script's descent speed and ramp, no lower
+    /// than `floor`; `guard` as in [`Stage::Lowering`] (`None`: an unguarded descent).
+    fn lower(&self, t: f64, floor: f64, guard: Option<f64>) -> Stage {
+        Stage::Lowering {
+            descent: Descent {
+                from: self.wrist,
+                start: t,
+                speed: self.cfg.lower_speed,
+                ramp: self.cfg.lower_ramp,
+                floor,
+            },
+            floor_since: None,
+            guard,
+        }
     }
 
     fn retreat(&self, t: f64) -> Stage {
