@@ -130,7 +130,8 @@ pub enum Command {
         #[arg(long)]
         out: PathBuf,
         /// Variants to run besides the faithful model: rotational, multi_tool, pressure,
-        /// signed (comma-separated; default all).
+        /// signed, guarded, learned_reference, combined, improved (comma-separated; default
+        /// all).
         #[arg(long, value_delimiter = ',')]
         variants: Vec<String>,
         #[arg(long, default_value = "ability")]
@@ -396,13 +397,14 @@ pub fn run(c: Command) -> Result<()> {
 
 /// Per state: placements, the mean offset commanded and reached along the state's direction
 /// (cm; for secure ones the largest component), how many touched the tool with a finger, the
-/// mean fingers touching, the draws and, of those judged, how many held the pulls.
+/// mean fingers touching, the arm's mean wrist push along the approach (N), the draws and, of
+/// those judged, how many held the pulls.
 fn print_placements(cfg: &ReflexConfig, ps: &[reflex::PlacementTruth]) {
     let mut states: Vec<State> = ps.iter().map(|p| p.state).collect();
     states.dedup();
     println!(
-        "  {:<14} {:>3} {:>9} {:>9} {:>8} {:>8} {:>6} {:>6}",
-        "state", "n", "cmd cm", "got cm", "touched", "fingers", "draws", "held"
+        "  {:<14} {:>3} {:>9} {:>9} {:>8} {:>8} {:>7} {:>6} {:>6}",
+        "state", "n", "cmd cm", "got cm", "touched", "fingers", "push N", "draws", "held"
     );
     for s in states {
         let of: Vec<&reflex::PlacementTruth> = ps.iter().filter(|p| p.state == s).collect();
@@ -417,7 +419,7 @@ fn print_placements(cfg: &ReflexConfig, ps: &[reflex::PlacementTruth]) {
             |f: &dyn Fn(&reflex::PlacementTruth) -> f64| of.iter().map(|p| f(p)).sum::<f64>() / n;
         let judged: Vec<bool> = of.iter().filter_map(|p| p.held).collect();
         println!(
-            "  {:<14} {:>3} {:>9.1} {:>9.1} {:>8} {:>8.1} {:>6.1} {:>6}",
+            "  {:<14} {:>3} {:>9.1} {:>9.1} {:>8} {:>8.1} {:>7.0} {:>6.1} {:>6}",
             s.name(),
             of.len(),
             100.0 * mean(&|p| along(&p.commanded)),
@@ -426,6 +428,7 @@ fn print_placements(cfg: &ReflexConfig, ps: &[reflex::PlacementTruth]) {
                 .filter(|p| p.fingers_touching >= cfg.min_fingers.max(1))
                 .count(),
             mean(&|p| p.fingers_touching as f64),
+            mean(&|p| p.wrist_push.unwrap_or(f64::NAN)),
             mean(&|p| p.draws as f64),
             if judged.is_empty() {
                 "-".to_string()

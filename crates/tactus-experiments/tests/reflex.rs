@@ -39,11 +39,94 @@ fn a_small_table_one_has_the_schema_and_repeats() {
         }
     }
     assert!(v["state_accuracy"].is_number());
-    let again = reflex::run(&hand, &catalog, &cfg, &[Variant::Faithful], 2, 3).unwrap();
-    assert_eq!(again.result, run.result);
+    // Again, beside a variant that trains on the same collection: the faithful figures repeat.
+    let f = Variant::Faithful;
+    let again = reflex::run(&hand, &catalog, &cfg, &[f, Variant::Signed], 2, 3).unwrap();
     assert_eq!(
-        again.records[&Variant::Faithful],
-        run.records[&Variant::Faithful]
+        again.result.variants["faithful"],
+        run.result.variants["faithful"]
+    );
+    assert_eq!(again.records[&f], run.records[&f]);
+    assert_eq!(again.models[&f], run.models[&f]);
+    assert_eq!(again.placements[&Variant::Signed], run.placements[&f]);
+}
+
+/// Readings of a hand whose first joint sits `offset` (rad) from the reference, give or take
+/// the readings' noise: `placements` placements of `readings` readings.
+fn readings_at(
+    state: tactus_grasp::reflex::State,
+    offset: f64,
+    placements: usize,
+    rng: &mut impl rand::Rng,
+) -> Vec<tactus_grasp::reflex::LabelledReading> {
+    let reference = vec![0.5; 6];
+    let mut out = Vec::new();
+    for placement in 0..placements {
+        let at = offset + 0.02 * (rng.random::<f64>() - 0.5);
+        for _ in 0..10 {
+            let mut joints = reference.clone();
+            for q in joints.iter_mut() {
+                *q += 0.003 * (rng.random::<f64>() - 0.5);
+            }
+            joints[0] += at;
+            out.push(tactus_grasp::reflex::LabelledReading {
+                tool: "drill".into(),
+                state,
+                placement,
+                joints,
+                pressure: vec![0.0; 6],
+                reference: reference.clone(),
+            });
+        }
+    }
+    out
+}
+
+#[test]
+fn the_improved_variant_tells_a_signed_offset_and_leaves_out_a_state_without_data() {
+    use rand::SeedableRng;
+    use tactus_grasp::reflex::State;
+    let hand = HandModel::builtin(BuiltinHand::Ability).unwrap();
+    let catalog = Catalog::default_catalog().unwrap();
+    let cfg = ReflexConfig {
+        tools: vec!["drill".into()],
+        multi_tools: vec![],
+        ..ReflexConfig::default()
+    };
+    let worlds = reflex::Worlds::new(&hand, &catalog, &cfg).unwrap();
+    // "Too close" and "too far" lie as far from q* each way: |q - q*| cannot tell them apart,
+    // q - q* can. No other state has readings (every placement of it left out).
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+    let mut data = reflex::Collected::default();
+    for (s, o) in [
+        (State::TooClose, 0.2),
+        (State::TooFar, -0.2),
+        (State::SecureGrasp, 0.0),
+    ] {
+        data.readings.extend(readings_at(s, o, 10, &mut rng));
+    }
+    let improved_cfg = Variant::Improved.training_config(&cfg).unwrap();
+    let improved = reflex::fit_variant(Variant::Improved, &worlds, &improved_cfg, &data).unwrap();
+    assert_eq!(
+        improved.states,
+        vec![State::TooFar, State::TooClose, State::SecureGrasp]
+    );
+    assert!(
+        improved.validation_accuracy > 0.95,
+        "{}",
+        improved.validation_accuracy
+    );
+    // The faithful model with the same states left out: close and far read alike.
+    let dropping = ReflexConfig {
+        drop_unchecked: true,
+        ..cfg.clone()
+    };
+    let faithful = reflex::fit_variant(Variant::Faithful, &worlds, &dropping, &data).unwrap();
+    assert_eq!(faithful.states, improved.states);
+    assert!(
+        faithful.validation_accuracy < 0.8,
+        "{}",
+        faithful.validation_accuracy
     );
 }
 
@@ -204,4 +287,66 @@ fn a_pooled_reference_is_the_mean_of_grasps_around_the_secure_pose() {
     // Three grasps at the same pose differ only by the readings' noise (0.003 rad).
     assert!(gap(&q1, &q_near) < 0.01, "{q1:?} {q_near:?}");
     assert!(gap(&q1, &q_spread) > 0.01, "{q1:?} {q_spread:?}");
+}
+
+#[test]
+fn with_a_press_force_too_close_is_where_the_palm_presses_the_handle() {
+    use tactus_grasp::reflex::State;
+    let hand = HandModel::builtin(BuiltinHand::Ability).unwrap();
+    let catalog = Catalog::default_catalog().unwrap();
+    let cfg = ReflexConfig {
+        placements: 2,
+        readings: 1,
+        tools: vec!["drill".into()],
+        multi_tools: vec![],
+        press_force: Some(100.0),
+        ..ReflexConfig::default()
+    };
+    let worlds = reflex::Worlds::new(&hand, &catalog, &cfg).unwrap();
+    let refs = reflex::references(&worlds, &cfg, 1).unwrap();
+    let states = [State::TooClose, State::SecureGrasp];
+    let c =
+        reflex::collect_tool(&worlds, &cfg, "drill", &states, &refs["drill"], 1, false).unwrap();
+    assert_eq!(c.placements.len(), 4);
+    for p in &c.placements {
+        let push = p.wrist_push.unwrap();
+        match p.state {
+            // Pushed 4 to 6.5 cm into the handle, the palm stops at it: the arm presses, and
+            // whether the grasp holds is not asked.
+            State::TooClose if p.draws < cfg.state_attempts => {
+                assert!(push > 100.0 && p.held.is_none(), "{p:?}")
+            }
+            _ if p.draws < cfg.secure_attempts => {
+                assert!(push <= 100.0 && p.held == Some(true), "{p:?}")
+            }
+            _ => {}
+        }
+    }
+    assert!(
+        c.placements
+            .iter()
+            .any(|p| p.state == State::TooClose && p.draws < cfg.state_attempts)
+    );
+    // Without the rule the same first draws are judged and redrawn when they hold.
+    let plain = ReflexConfig {
+        press_force: None,
+        ..cfg.clone()
+    };
+    let u =
+        reflex::collect_tool(&worlds, &plain, "drill", &states, &refs["drill"], 1, false).unwrap();
+    assert!(
+        u.placements
+            .iter()
+            .any(|p| p.state == State::TooClose && p.draws > 1)
+    );
+    // A welded wrist has no force to read: a typed error.
+    let welded = ReflexConfig {
+        holster: tactus_sim::holster::HolsterParams {
+            wrist: None,
+            ..cfg.holster.clone()
+        },
+        ..cfg.clone()
+    };
+    let w = reflex::Worlds::new(&hand, &catalog, &welded).unwrap();
+    assert!(reflex::collect_tool(&w, &welded, "drill", &states, &refs["drill"], 1, false).is_err());
 }

@@ -63,6 +63,11 @@ pub struct ReflexConfig {
     /// placements are such: an arm told to push the palm 4 to 6.5 cm into the handle stops at
     /// it (the wrist is compliant) and the grasp there holds.
     pub drop_unchecked: bool,
+    /// Beyond the paper: with a force (N), the teacher's check of a "too close" placement is
+    /// that the palm presses the handle, the arm's own wrist force along the approach (its
+    /// impedance's stiffness times the palm's shortfall from its command) above it, whether or
+    /// not the grasp holds; and a secure placement must press less. Absent: the checks above.
+    pub press_force: Option<f64>,
     /// Beyond the paper: grasps pooled into each tool's reference configuration (1: the
     /// paper's one grasp at the secure pose) and the largest offset of the extra ones along
     /// each basis direction (m). See [`super::trial::reference_configuration`].
@@ -121,6 +126,7 @@ impl Default for ReflexConfig {
             state_attempts: 5,
             min_fingers: 1,
             drop_unchecked: false,
+            press_force: None,
             reference_grasps: 1,
             reference_jitter: 0.015,
             no_contact_range: [0.07, 0.1],
@@ -157,6 +163,26 @@ impl Default for ReflexConfig {
 }
 
 impl ReflexConfig {
+    /// This configuration with the keys of the TOML `text` set over it (a table's keys one by
+    /// one, the other keys kept), checked.
+    pub fn with_keys(&self, text: &str) -> Result<Self, ExperimentError> {
+        let bad = |what: String| ExperimentError::Params(format!("reflex config: {what}"));
+        let keys: toml::Table = toml::from_str(text).map_err(|e| bad(e.to_string()))?;
+        let mut table = toml::Table::try_from(self).map_err(|e| bad(e.to_string()))?;
+        // A key the table form cannot hold (an absent wrist law) would come back as its
+        // default: refused rather than changed.
+        let back: Self = table.clone().try_into().map_err(|e| bad(e.to_string()))?;
+        if back != *self {
+            return Err(bad(
+                "this configuration has no TOML form to set keys over".into()
+            ));
+        }
+        set_keys(&mut table, keys);
+        let out: Self = table.try_into().map_err(|e| bad(e.to_string()))?;
+        out.validate()?;
+        Ok(out)
+    }
+
     /// Checks every value, naming the one at fault.
     pub fn validate(&self) -> Result<(), ExperimentError> {
         self.reflex.validate()?;
@@ -190,6 +216,11 @@ impl ReflexConfig {
                 return bad(&format!("{k} = {v} must be positive"));
             }
         }
+        if let Some(f) = self.press_force
+            && !(f.is_finite() && f > 0.0)
+        {
+            return bad(&format!("press_force = {f} must be positive"));
+        }
         if !(self.guess_rotation_sigma_deg.is_finite() && self.guess_rotation_sigma_deg >= 0.0) {
             return bad("guess_rotation_sigma_deg must be >= 0");
         }
@@ -215,6 +246,18 @@ impl ReflexConfig {
             return bad("tools is empty");
         }
         Ok(())
+    }
+}
+
+/// Sets `keys` over `table`, a nested table's keys one by one.
+fn set_keys(table: &mut toml::Table, keys: toml::Table) {
+    for (k, v) in keys {
+        match (table.get_mut(&k), v) {
+            (Some(toml::Value::Table(t)), toml::Value::Table(inner)) => set_keys(t, inner),
+            (_, v) => {
+                table.insert(k, v);
+            }
+        }
     }
 }
 
@@ -259,5 +302,49 @@ mod tests {
             n += 1;
         }
         assert!(n >= 4, "{n} reflex variant files");
+    }
+
+    #[test]
+    fn the_improved_file_sets_its_keys_and_nothing_else() {
+        let keys = super::super::IMPROVED_CONFIG;
+        let d = ReflexConfig::default();
+        let expected = ReflexConfig {
+            placements: 30,
+            drop_unchecked: true,
+            reflex: ReflexParams {
+                signed_terms: true,
+                ..d.reflex.clone()
+            },
+            ..d.clone()
+        };
+        // As `--config` reads it (the defaults under it) and set over the defaults.
+        assert_eq!(toml::from_str::<ReflexConfig>(keys).unwrap(), expected);
+        assert_eq!(d.with_keys(keys).unwrap(), expected);
+        // Over another configuration, the other keys stay that configuration's.
+        let mine = ReflexConfig {
+            placements: 4,
+            pull_force: 25.0,
+            reflex: ReflexParams {
+                p_star: 0.2,
+                ..d.reflex.clone()
+            },
+            ..d.clone()
+        };
+        let over = mine.with_keys(keys).unwrap();
+        assert_eq!((over.placements, over.pull_force), (30, 25.0));
+        assert!(over.reflex.signed_terms && over.drop_unchecked);
+        assert_eq!(over.reflex.p_star, 0.2);
+        // Bad keys are typed errors.
+        assert!(d.with_keys("placements = 1").is_err());
+        assert!(d.with_keys("placement = 30").is_err());
+        assert!(d.with_keys("placements = ").is_err());
+        let no_wrist = ReflexConfig {
+            holster: HolsterParams {
+                wrist: None,
+                ..d.holster.clone()
+            },
+            ..d.clone()
+        };
+        assert!(no_wrist.with_keys(keys).is_err());
     }
 }

@@ -62,10 +62,20 @@ pub enum Variant {
     /// Beyond the paper: signed offsets and pressures as candidate terms, the guarded policy
     /// and the learned references together.
     Combined,
+    /// Beyond the paper, the recommended reflex: the faithful policy and references, trained
+    /// with the keys of [`IMPROVED_CONFIG`] set over the run's configuration (the signed
+    /// offsets as candidate terms, 30 placements a state, the placements no draw of which
+    /// passed the teacher's check left out).
+    Improved,
 }
 
+/// The improved variant's training keys (`configs/variants/reflex_improved.toml`), set over
+/// the run's configuration by [`Variant::training_config`]; the same file given to `--config`
+/// runs the faithful variant as the improved one.
+pub const IMPROVED_CONFIG: &str = include_str!("../../../../configs/variants/reflex_improved.toml");
+
 impl Variant {
-    pub const ALL: [Variant; 8] = [
+    pub const ALL: [Variant; 9] = [
         Variant::Faithful,
         Variant::Rotational,
         Variant::MultiTool,
@@ -74,6 +84,7 @@ impl Variant {
         Variant::Guarded,
         Variant::LearnedReference,
         Variant::Combined,
+        Variant::Improved,
     ];
 
     pub fn name(self) -> &'static str {
@@ -86,6 +97,27 @@ impl Variant {
             Variant::Guarded => "guarded",
             Variant::LearnedReference => "learned_reference",
             Variant::Combined => "combined",
+            Variant::Improved => "improved",
+        }
+    }
+
+    /// The configuration the variant collects and trains with: the run's, with the improved
+    /// variant's keys set over it (the trials always run with the run's).
+    pub fn training_config(self, cfg: &ReflexConfig) -> Result<ReflexConfig, ExperimentError> {
+        match self {
+            Variant::Improved => cfg.with_keys(IMPROVED_CONFIG),
+            _ => Ok(cfg.clone()),
+        }
+    }
+
+    /// The model's parameters: the configuration's, with the candidate terms the variant adds.
+    pub fn params(self, cfg: &ReflexConfig) -> ReflexParams {
+        let p = &cfg.reflex;
+        ReflexParams {
+            pressure_terms: p.pressure_terms
+                || matches!(self, Variant::Pressure | Variant::Combined),
+            signed_terms: p.signed_terms || matches!(self, Variant::Signed | Variant::Combined),
+            ..p.clone()
         }
     }
 
@@ -283,6 +315,54 @@ pub fn collect_tool(
     Ok(all)
 }
 
+/// What a variant's training data depends on: its tools, its states and its training
+/// configuration less the model's parameters (which decide the fit, not the data). Variants
+/// with equal keys train on the same collection.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CollectionKey {
+    pub tools: Vec<String>,
+    pub states: Vec<State>,
+    pub cfg: ReflexConfig,
+}
+
+impl Variant {
+    /// The key of the data this variant trains on under the training configuration `cfg`
+    /// ([`Variant::training_config`]).
+    pub fn collection_key(self, cfg: &ReflexConfig) -> CollectionKey {
+        let tools = match self {
+            Variant::MultiTool => cfg.multi_tools.clone(),
+            _ => vec![cfg.reference_tool.clone()],
+        };
+        CollectionKey {
+            tools,
+            states: self.states().to_vec(),
+            cfg: ReflexConfig {
+                reflex: ReflexParams::default(),
+                ..cfg.clone()
+            },
+        }
+    }
+}
+
+/// Section IV-B's data of every tool of `key`, one after the other.
+pub fn collect_key(
+    worlds: &Worlds,
+    key: &CollectionKey,
+    refs: &BTreeMap<String, Vec<f64>>,
+    seed: u64,
+) -> Result<Collected, ExperimentError> {
+    let mut all = Collected::default();
+    for t in &key.tools {
+        let r = refs
+            .get(t)
+            .ok_or_else(|| ExperimentError::Params(format!("no reference for {t}")))?;
+        let c = collect_tool(worlds, &key.cfg, t, &key.states, r, seed, false)?;
+        all.readings.extend(c.readings);
+        all.placements.extend(c.placements);
+    }
+    Ok(all)
+}
+
 /// Trains a variant's model; returns it with the ground truth of its training placements.
 pub fn train_variant(
     variant: Variant,
@@ -291,50 +371,44 @@ pub fn train_variant(
     refs: &BTreeMap<String, Vec<f64>>,
     seed: u64,
 ) -> Result<(ReflexModel, Vec<PlacementTruth>), ExperimentError> {
-    let tools: Vec<String> = match variant {
-        Variant::MultiTool => cfg.multi_tools.clone(),
-        _ => vec![cfg.reference_tool.clone()],
-    };
+    let cfg = variant.training_config(cfg)?;
+    let data = collect_key(worlds, &variant.collection_key(&cfg), refs, seed)?;
+    let model = fit_variant(variant, worlds, &cfg, &data)?;
+    Ok((model, data.placements))
+}
+
+/// Fits a variant's model to its data, collected under its training configuration `cfg`.
+pub fn fit_variant(
+    variant: Variant,
+    worlds: &Worlds,
+    cfg: &ReflexConfig,
+    data: &Collected,
+) -> Result<ReflexModel, ExperimentError> {
     let states = variant.states();
-    let mut data = Vec::new();
-    let mut truth = Vec::new();
-    for t in &tools {
-        let r = refs
-            .get(t)
-            .ok_or_else(|| ExperimentError::Params(format!("no reference for {t}")))?;
-        let c = collect_tool(worlds, cfg, t, states, r, seed, false)?;
-        data.extend(c.readings);
-        truth.extend(c.placements);
-    }
     // With `drop_unchecked` a state can lose every placement (on the drill "too close": the
     // palm stops at the handle and every grasp there holds); the model then has no such state,
     // which is what the physics says.
     let kept: Vec<State> = states
         .iter()
         .copied()
-        .filter(|s| data.iter().any(|r| r.state == *s))
+        .filter(|s| data.readings.iter().any(|r| r.state == *s))
         .collect();
     let states = if cfg.drop_unchecked {
         &kept[..]
     } else {
         states
     };
-    let w = worlds.get(&tools[0])?;
+    let key = variant.collection_key(cfg);
+    let w = worlds.get(key.tools.first().map_or("", String::as_str))?;
     let spec = &w.scene.spec;
-    let params = ReflexParams {
-        pressure_terms: matches!(variant, Variant::Pressure | Variant::Combined),
-        signed_terms: matches!(variant, Variant::Signed | Variant::Combined),
-        ..cfg.reflex.clone()
-    };
-    let model = ReflexModel::train(
-        &data,
+    Ok(ReflexModel::train(
+        &data.readings,
         states,
         spec.joints.iter().map(|j| j.name.clone()).collect(),
         spec.tactile.iter().map(|t| t.name.clone()).collect(),
-        params,
+        variant.params(cfg),
         cfg.train_share,
-    )?;
-    Ok((model, truth))
+    )?)
 }
 
 /// Runs `trials` servo trials per tool under `model`, moved as `variant` says. With a learned
@@ -600,8 +674,22 @@ pub fn run_seeded(
     let mut records = BTreeMap::new();
     let mut placements = BTreeMap::new();
     let mut results = BTreeMap::new();
+    // The variants that train on the same data share one collection.
+    let mut collections: Vec<(CollectionKey, Collected)> = Vec::new();
     for v in variants {
-        let (m, truth) = train_variant(v, &worlds, cfg, &refs, tseed)?;
+        let tcfg = v.training_config(cfg)?;
+        let key = v.collection_key(&tcfg);
+        let i = match collections.iter().position(|(k, _)| *k == key) {
+            Some(i) => i,
+            None => {
+                let c = collect_key(&worlds, &key, &refs, tseed)?;
+                collections.push((key, c));
+                collections.len() - 1
+            }
+        };
+        let data = &collections[i].1;
+        let m = fit_variant(v, &worlds, &tcfg, data)?;
+        let truth = data.placements.clone();
         let rs = run_trials(&worlds, cfg, &m, &refs, v, trials, seed)?;
         results.insert(v.name().to_string(), summarise(cfg, &m, &rs));
         models.insert(v, m);
@@ -677,11 +765,11 @@ mod erased {
 }
 
 /// Trials per tool and the variants of the demo and of the full run: Table I's own 6 trials
-/// with the faithful model and the pressure-term variant (the one that helps most), or the
-/// issue's 50 with every variant.
+/// with the faithful model and the improved one (the recommended configuration beyond the
+/// paper), or the 50 with every variant.
 pub fn demo_budget(budget: crate::demo::Budget) -> (usize, Vec<Variant>) {
     match budget {
-        crate::demo::Budget::Reduced => (6, vec![Variant::Faithful, Variant::Pressure]),
+        crate::demo::Budget::Reduced => (6, vec![Variant::Faithful, Variant::Improved]),
         crate::demo::Budget::Full => (50, Variant::ALL.to_vec()),
     }
 }

@@ -199,6 +199,24 @@ pub struct PlacementTruth {
     /// Left out of the training data (`drop_unchecked`: no draw passed its state's check).
     #[serde(default)]
     pub dropped: bool,
+    /// The arm's wrist force along the approach after closing (N, [`wrist_push`]; absent
+    /// without a wrist impedance).
+    #[serde(default)]
+    pub wrist_push: Option<f64>,
+}
+
+/// The force (N) with which the arm pushes the palm along the approach when its wrist target
+/// is `commanded` and the palm is at `palm`: the impedance's stiffness times the palm's
+/// shortfall from the command (the static part of the arm's own law, which the arm computes;
+/// its damping is negligible once the palm is at rest). `None` for a welded wrist.
+pub fn wrist_push(
+    world: &HolsterWorld,
+    cfg: &ReflexConfig,
+    commanded: &Pose,
+    palm: &Pose,
+) -> Option<f64> {
+    let w = world.wrist?;
+    Some(-w.stiffness * basis_offset(cfg, commanded, palm)[1])
 }
 
 /// A finger presses the tool when its contacts carry more than this normal force (N): well
@@ -243,6 +261,11 @@ pub fn collect(
         .map_or("", |o| o.name.as_str())
         .to_string();
     let secure = world.holster_guess();
+    if cfg.press_force.is_some() && world.wrist.is_none() {
+        return Err(ExperimentError::Params(
+            "reflex config: press_force needs the holster's wrist impedance".into(),
+        ));
+    }
     let mut out = Collected::default();
     for (si, &state) in states.iter().enumerate() {
         if only.is_some_and(|o| o != si) {
@@ -273,20 +296,25 @@ pub fn collect(
                 sim.check_stable()?;
                 let (contact_force, fingers_touching) = touch(&sim);
                 let actual = basis_offset(cfg, &secure, &sim.palm_pose());
+                let push = wrist_push(world, cfg, &pose, &sim.palm_pose());
+                // With `press_force`, whether the palm presses the handle decides "too close"
+                // and bars "secure".
+                let pressed = cfg.press_force.zip(push).map(|(f, p)| p > f);
                 let rs = readings(&mut sim, cfg.readings)?;
                 let last = attempt + 1 == attempts;
                 let touches = fingers_touching >= cfg.min_fingers;
-                let passes_contact = match state {
-                    State::SecureGrasp => true,
-                    State::NoContact => !cfg.state_checks || fingers_touching == 0,
+                let passes_contact = match (state, pressed) {
+                    (State::SecureGrasp, p) => p != Some(true),
+                    (State::NoContact, _) => !cfg.state_checks || fingers_touching == 0,
+                    (State::TooClose, Some(p)) => !cfg.state_checks || (touches && p),
                     _ => !cfg.state_checks || touches,
                 };
                 if !last && !passes_contact {
                     continue;
                 }
-                let needs_hold = match state {
-                    State::SecureGrasp => attempts > 1,
-                    State::NoContact => false,
+                let needs_hold = match (state, pressed) {
+                    (State::SecureGrasp, _) => attempts > 1,
+                    (State::NoContact, _) | (State::TooClose, Some(_)) => false,
                     _ => cfg.state_checks,
                 };
                 let mut held = None;
@@ -319,6 +347,7 @@ pub fn collect(
                     fingers_touching,
                     held,
                     dropped,
+                    wrist_push: push,
                 });
                 if dropped {
                     break;
