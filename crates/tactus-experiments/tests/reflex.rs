@@ -51,15 +51,17 @@ fn a_small_table_one_has_the_schema_and_repeats() {
     assert_eq!(again.placements[&Variant::Signed], run.placements[&f]);
 }
 
-/// Readings of a hand whose first joint sits `offset` (rad) from the reference, give or take
-/// the readings' noise: `placements` placements of `readings` readings.
+/// Readings of a hand of `joints` joints and `arrays` tactile arrays whose first joint sits
+/// `offset` (rad) from the reference, give or take the readings' noise: `placements`
+/// placements of 10 readings.
 fn readings_at(
+    (joints, arrays): (usize, usize),
     state: tactus_grasp::reflex::State,
     offset: f64,
     placements: usize,
     rng: &mut impl rand::Rng,
 ) -> Vec<tactus_grasp::reflex::LabelledReading> {
-    let reference = vec![0.5; 6];
+    let reference = vec![0.5; joints];
     let mut out = Vec::new();
     for placement in 0..placements {
         let at = offset + 0.02 * (rng.random::<f64>() - 0.5);
@@ -74,7 +76,7 @@ fn readings_at(
                 state,
                 placement,
                 joints,
-                pressure: vec![0.0; 6],
+                pressure: vec![0.0; arrays],
                 reference: reference.clone(),
             });
         }
@@ -96,6 +98,8 @@ fn the_improved_variant_tells_a_signed_offset_and_leaves_out_a_state_without_dat
     let worlds = reflex::Worlds::new(&hand, &catalog, &cfg).unwrap();
     // "Too close" and "too far" lie as far from q* each way: |q - q*| cannot tell them apart,
     // q - q* can. No other state has readings (every placement of it left out).
+    let spec = &worlds.get("drill").unwrap().scene.spec;
+    let size = (spec.joints.len(), spec.tactile.len());
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
     let mut data = reflex::Collected::default();
     for (s, o) in [
@@ -103,7 +107,7 @@ fn the_improved_variant_tells_a_signed_offset_and_leaves_out_a_state_without_dat
         (State::TooFar, -0.2),
         (State::SecureGrasp, 0.0),
     ] {
-        data.readings.extend(readings_at(s, o, 10, &mut rng));
+        data.readings.extend(readings_at(size, s, o, 10, &mut rng));
     }
     let improved_cfg = Variant::Improved.training_config(&cfg).unwrap();
     let improved = reflex::fit_variant(Variant::Improved, &worlds, &improved_cfg, &data).unwrap();

@@ -120,20 +120,32 @@ pub fn section(
          terms are {}; ours are listed per model.",
         r.paper_terms.join(" and ")
     ));
+    let others: Vec<&str> = r
+        .variants
+        .keys()
+        .map(String::as_str)
+        .filter(|n| *n != "faithful")
+        .collect();
     s.command(format!(
-        "tactus reflex experiment --trials {} --seed {} --out DIR",
-        r.trials_per_tool, r.seed
+        "tactus reflex experiment --trials {} --seed {} --variants faithful{}{} --out DIR",
+        r.trials_per_tool,
+        r.seed,
+        if others.is_empty() { "" } else { "," },
+        others.join(",")
     ));
     let practical = |v: &VariantResult| Value::percent(v.practical_total.manipulation, 0);
-    let best = r
-        .variants
-        .iter()
-        .filter(|(n, _)| n.as_str() != "faithful")
-        .max_by(|a, b| {
-            a.1.practical_total
-                .manipulation
-                .total_cmp(&b.1.practical_total.manipulation)
-        });
+    // The headline's improved figure is the recommended configuration (chosen on other seeds)
+    // when it ran, otherwise the best of the variants that did.
+    let best = r.variants.get_key_value("improved").or_else(|| {
+        r.variants
+            .iter()
+            .filter(|(n, _)| n.as_str() != "faithful")
+            .max_by(|a, b| {
+                a.1.practical_total
+                    .manipulation
+                    .total_cmp(&b.1.practical_total.manipulation)
+            })
+    });
     if let Some(f) = r.variants.get("faithful") {
         s.headline(Headline {
             figure: format!(
