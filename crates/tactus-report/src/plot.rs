@@ -211,14 +211,15 @@ pub fn render_with(
     stem: &Path,
     options: &RenderOptions,
 ) -> Result<Rendered, ReportError> {
+    let title = chart.title();
     match chart {
-        Chart::Line(c) => render_figure(c, stem, options),
-        Chart::Reliability(c) => render_figure(c, stem, options),
-        Chart::TimeSeries(c) => render_figure(c, stem, options),
-        Chart::Bars(c) => render_figure(c, stem, options),
-        Chart::Heatmap(c) => render_figure(c, stem, options),
-        Chart::HeatmapGrid(c) => render_figure(c, stem, options),
-        Chart::Scatter(c) => render_figure(c, stem, options),
+        Chart::Line(c) => render_figure(c, title, stem, options),
+        Chart::Reliability(c) => render_figure(c, title, stem, options),
+        Chart::TimeSeries(c) => render_figure(c, title, stem, options),
+        Chart::Bars(c) => render_figure(c, title, stem, options),
+        Chart::Heatmap(c) => render_figure(c, title, stem, options),
+        Chart::HeatmapGrid(c) => render_figure(c, title, stem, options),
+        Chart::Scatter(c) => render_figure(c, title, stem, options),
     }
 }
 
@@ -228,8 +229,6 @@ pub fn render_with(
 /// once for the SVG and once for the PNG, so both show the same thing.
 trait Figure {
     type Plan;
-
-    fn title(&self) -> &str;
 
     /// Validates the description and prepares what drawing needs.
     fn plan(&self) -> Result<Self::Plan, ReportError>;
@@ -250,16 +249,18 @@ struct Sizes {
     min: (u32, u32),
 }
 
+/// Renders `figure`, whose title is `title` ([`Chart::title`]).
 fn render_figure<F: Figure>(
     figure: &F,
+    title: &str,
     stem: &Path,
     options: &RenderOptions,
 ) -> Result<Rendered, ReportError> {
-    let check = Check::new(figure.title());
+    let check = Check::new(title);
     let plan = figure.plan()?;
     let sizes = figure.sizes(&plan);
     // The default is at least wide enough for the title.
-    let title_w = theme::approx_text_width(figure.title(), theme::Role::Title) + 40.0;
+    let title_w = theme::approx_text_width(title, theme::Role::Title) + 40.0;
     let default = (sizes.default.0.max(title_w.ceil() as u32), sizes.default.1);
     let size = options.size.unwrap_or(default);
     check.size(size, sizes.min)?;
@@ -306,7 +307,7 @@ fn render_figure<F: Figure>(
     tactus_io::atomic::commit(&tmp_png, &png_path)?;
 
     Ok(Rendered {
-        title: figure.title().to_string(),
+        title: title.to_string(),
         svg: svg_path,
         png: png_path,
         size,

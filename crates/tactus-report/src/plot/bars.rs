@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 
 use super::axis::{Axis, Fit};
 use super::check::Check;
-use super::frame::{DrawResult, LegendEntry, PanelText, Swatch, frame, left_label_width, xy_panel};
+use super::frame::{Axes, DrawResult, PanelText, Swatch, series_legend, single_panel};
 use super::theme::{TEXT, Theme, series_color};
 use super::{Figure, Sizes, Spread};
 use crate::error::ReportError;
@@ -53,22 +53,13 @@ impl BarSeries {
     }
 }
 
-pub(crate) struct Plan {
-    x: Axis,
-    y: Axis,
-}
-
 /// Fraction of a group's slot taken by its bars; the rest separates groups.
 const GROUP_WIDTH: f64 = 0.8;
 
 impl Figure for BarChart {
-    type Plan = Plan;
+    type Plan = Axes;
 
-    fn title(&self) -> &str {
-        &self.title
-    }
-
-    fn plan(&self) -> Result<Plan, ReportError> {
+    fn plan(&self) -> Result<Axes, ReportError> {
         let check = Check::new(&self.title);
         check.non_empty("groups", self.groups.len())?;
         check.series_count("series", self.series.len())?;
@@ -85,10 +76,10 @@ impl Figure for BarChart {
         // Zero is among the values, so a fixed range must contain it: bars start there.
         let y = check.axis("y range", &ys, self.y_range, Fit::FromZero)?;
         let x = Axis::categorical(&self.groups).ok_or_else(|| check.empty("groups"))?;
-        Ok(Plan { x, y })
+        Ok(Axes { x, y })
     }
 
-    fn sizes(&self, _: &Plan) -> Sizes {
+    fn sizes(&self, _: &Axes) -> Sizes {
         // Room per group for its bars and its name (about 8.5 px a character at tick size).
         let longest = self
             .groups
@@ -106,56 +97,43 @@ impl Figure for BarChart {
 
     fn draw<DB: DrawingBackend>(
         &self,
-        plan: &Plan,
+        plan: &Axes,
         root: &DrawingArea<DB, Shift>,
         th: &Theme,
     ) -> DrawResult<(), DB> {
-        let legend: Vec<LegendEntry> = self
-            .series
-            .iter()
-            .enumerate()
-            .map(|(i, s)| LegendEntry {
-                name: s.name.clone(),
-                color: series_color(i),
-                swatch: Swatch::Bar,
-            })
-            .collect();
-        let body = frame(root, th, &self.title, &legend)?;
-        let left = left_label_width(&body, th, &[&plan.y], true)?;
+        let legend = series_legend(self.series.iter().map(|s| s.name.as_str()), |_| Swatch::Bar);
         let text = PanelText {
-            x_desc: Some(&self.x_label)
-                .filter(|l| !l.is_empty())
-                .map(|l| l.as_str()),
-            y_desc: Some(&self.y_label),
-            x_tick_labels: true,
+            x_desc: Some(self.x_label.as_str()).filter(|l| !l.is_empty()),
             x_grid: false,
+            ..PanelText::labelled(&self.x_label, &self.y_label)
         };
-        let mut chart = xy_panel(&body, th, &plan.x, &plan.y, &text, left)?;
-        let n = self.series.len() as f64;
-        let slot = GROUP_WIDTH / n;
-        for (i, s) in self.series.iter().enumerate() {
-            let fill = series_color(i).filled();
-            let x0 = |g: usize| g as f64 - GROUP_WIDTH / 2.0 + slot * i as f64;
-            chart.draw_series(s.values.iter().enumerate().map(|(g, v)| {
-                let (a, b) = (x0(g) + slot * 0.06, x0(g) + slot * 0.94);
-                Rectangle::new([(a, 0.0), (b, *v)], fill)
-            }))?;
-            if let Some(errors) = &s.errors {
-                let style = TEXT.stroke_width(th.upx(1.5));
-                // A stem and two whiskers a third of the bar wide.
-                let whisker = slot / 6.0;
-                chart.draw_series((0..s.values.len()).flat_map(|g| {
-                    let (lo, hi) = errors.bounds(&s.values, g);
-                    let c = x0(g) + slot / 2.0;
-                    [
-                        vec![(c, lo), (c, hi)],
-                        vec![(c - whisker, lo), (c + whisker, lo)],
-                        vec![(c - whisker, hi), (c + whisker, hi)],
-                    ]
-                    .map(|points| PathElement::new(points, style))
+        single_panel(root, th, &self.title, &legend, plan, &text, |chart| {
+            let n = self.series.len() as f64;
+            let slot = GROUP_WIDTH / n;
+            for (i, s) in self.series.iter().enumerate() {
+                let fill = series_color(i).filled();
+                let x0 = |g: usize| g as f64 - GROUP_WIDTH / 2.0 + slot * i as f64;
+                chart.draw_series(s.values.iter().enumerate().map(|(g, v)| {
+                    let (a, b) = (x0(g) + slot * 0.06, x0(g) + slot * 0.94);
+                    Rectangle::new([(a, 0.0), (b, *v)], fill)
                 }))?;
+                if let Some(errors) = &s.errors {
+                    let style = TEXT.stroke_width(th.upx(1.5));
+                    // A stem and two whiskers a third of the bar wide.
+                    let whisker = slot / 6.0;
+                    chart.draw_series((0..s.values.len()).flat_map(|g| {
+                        let (lo, hi) = errors.bounds(&s.values, g);
+                        let c = x0(g) + slot / 2.0;
+                        [
+                            vec![(c, lo), (c, hi)],
+                            vec![(c - whisker, lo), (c + whisker, lo)],
+                            vec![(c - whisker, hi), (c + whisker, hi)],
+                        ]
+                        .map(|points| PathElement::new(points, style))
+                    }))?;
+                }
             }
-        }
-        Ok(())
+            Ok(())
+        })
     }
 }

@@ -65,6 +65,13 @@ impl<'a> Check<'a> {
         self.finite(what, values)
     }
 
+    /// Points of an x-y series: at least one, `y` as long as `x`, every coordinate finite.
+    pub(crate) fn points(&self, what: &str, x: &[f64], y: &[f64]) -> Result<()> {
+        self.non_empty(&format!("{what} x"), x.len())?;
+        self.values(&format!("{what} x"), x, x.len())?;
+        self.values(&format!("{what} y"), y, x.len())
+    }
+
     /// At most as many series as the palette has colours: beyond that, colours would repeat
     /// and two series would look the same.
     pub(crate) fn series_count(&self, what: &str, count: usize) -> Result<()> {

@@ -10,7 +10,7 @@ use plotters::style::text_anchor::{HPos, VPos};
 use plotters::style::{Color, RGBColor, ShapeStyle, TRANSPARENT};
 
 use super::axis::{Axis, AxisCoord};
-use super::theme::{AXIS, BACKGROUND, GRID, MUTED, Role, Theme, anchored};
+use super::theme::{AXIS, BACKGROUND, GRID, MUTED, Role, Theme, anchored, series_color};
 
 /// The error of any drawing call on backend `DB`.
 pub(crate) type DrawErr<DB> = DrawingAreaErrorKind<<DB as DrawingBackend>::ErrorType>;
@@ -60,6 +60,35 @@ pub(crate) struct LegendEntry {
     pub(crate) name: String,
     pub(crate) color: RGBColor,
     pub(crate) swatch: Swatch,
+}
+
+impl LegendEntry {
+    /// The entry of a reference line (y = x, perfect calibration), drawn dashed and muted so
+    /// that it reads as a guide rather than as data.
+    pub(crate) fn reference(name: &str) -> LegendEntry {
+        LegendEntry {
+            name: name.to_string(),
+            color: MUTED,
+            swatch: Swatch::Dashed,
+        }
+    }
+}
+
+/// One legend entry a series, series `i` in the palette's colour `i` (the colour its drawing
+/// uses) with the swatch `swatch(i)`.
+pub(crate) fn series_legend<'a>(
+    names: impl IntoIterator<Item = &'a str>,
+    swatch: impl Fn(usize) -> Swatch,
+) -> Vec<LegendEntry> {
+    names
+        .into_iter()
+        .enumerate()
+        .map(|(i, name)| LegendEntry {
+            name: name.to_string(),
+            color: series_color(i),
+            swatch: swatch(i),
+        })
+        .collect()
 }
 
 /// Opacity of shaded bands (mean +/- std), light enough that overlapping bands stay readable.
@@ -170,6 +199,22 @@ fn draw_swatch<DB: DrawingBackend>(
     Ok(())
 }
 
+/// Draws `marker` at each of `points`, data coordinates of `chart`. Markers go on `root` in
+/// backend pixels, so that they keep their size and shape whatever the axes' scales.
+pub(crate) fn draw_markers<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    th: &Theme,
+    chart: &Xy<'_, DB>,
+    points: impl IntoIterator<Item = (f64, f64)>,
+    marker: Marker,
+    style: ShapeStyle,
+) -> DrawResult<(), DB> {
+    for point in points {
+        draw_marker(root, th, chart.backend_coord(&point), marker, style)?;
+    }
+    Ok(())
+}
+
 /// Draws a marker centred on backend pixel `at` (absolute: `root` is the whole figure).
 pub(crate) fn draw_marker<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
@@ -207,6 +252,25 @@ pub(crate) struct PanelText<'s> {
     pub(crate) x_tick_labels: bool,
     /// Whether vertical grid lines are drawn (not for categorical x axes).
     pub(crate) x_grid: bool,
+}
+
+impl<'s> PanelText<'s> {
+    /// Both axes described, the x ticks labelled and the full grid: the text of a chart's only
+    /// panel, or of the bottom one of a stack.
+    pub(crate) fn labelled(x_desc: &'s str, y_desc: &'s str) -> Self {
+        PanelText {
+            x_desc: Some(x_desc),
+            y_desc: Some(y_desc),
+            x_tick_labels: true,
+            x_grid: true,
+        }
+    }
+}
+
+/// The x and y axes of a one-panel chart: the plan of line, scatter and bar charts.
+pub(crate) struct Axes {
+    pub(crate) x: Axis,
+    pub(crate) y: Axis,
 }
 
 /// Width of the left label area that fits the tick labels of all `axes` and, if `desc`, a
@@ -292,6 +356,23 @@ pub(crate) fn xy_panel<'a, DB: DrawingBackend>(
     }
     mesh.draw()?;
     Ok(chart)
+}
+
+/// A one-panel chart: the title and legend ([`frame`]), then one x-y panel over the whole body
+/// with room for its y tick labels, handed to `draw` for the data.
+pub(crate) fn single_panel<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    th: &Theme,
+    title: &str,
+    legend: &[LegendEntry],
+    axes: &Axes,
+    text: &PanelText<'_>,
+    draw: impl FnOnce(&mut Xy<'_, DB>) -> DrawResult<(), DB>,
+) -> DrawResult<(), DB> {
+    let body = frame(root, th, title, legend)?;
+    let left = left_label_width(&body, th, &[&axes.y], true)?;
+    let mut chart = xy_panel(&body, th, &axes.x, &axes.y, text, left)?;
+    draw(&mut chart)
 }
 
 /// Draws a panel's own title (stacked panels, small multiples) and returns the area below it.

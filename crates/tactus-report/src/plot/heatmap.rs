@@ -352,10 +352,6 @@ macro_rules! heatmap_figure {
         impl Figure for $ty {
             type Plan = Plan;
 
-            fn title(&self) -> &str {
-                &self.title
-            }
-
             fn plan(&self) -> Result<Plan, ReportError> {
                 self.layout().plan()
             }

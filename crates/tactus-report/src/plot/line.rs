@@ -7,11 +7,11 @@ use plotters::prelude::{DrawingBackend, LineSeries as PlottersLine};
 use plotters::style::Color;
 use serde::{Deserialize, Serialize};
 
-use super::axis::{Axis, Fit};
+use super::axis::Fit;
 use super::check::Check;
 use super::frame::{
-    BAND_ALPHA, DrawResult, LegendEntry, Marker, PanelText, Swatch, draw_marker, frame,
-    left_label_width, xy_panel,
+    Axes, BAND_ALPHA, DrawResult, Marker, PanelText, Swatch, draw_markers, series_legend,
+    single_panel,
 };
 use super::theme::{Theme, series_color};
 use super::{Figure, Sizes, Spread};
@@ -68,28 +68,17 @@ impl LineSeries {
     }
 }
 
-pub(crate) struct Plan {
-    x: Axis,
-    y: Axis,
-}
-
 impl Figure for LineChart {
-    type Plan = Plan;
+    type Plan = Axes;
 
-    fn title(&self) -> &str {
-        &self.title
-    }
-
-    fn plan(&self) -> Result<Plan, ReportError> {
+    fn plan(&self) -> Result<Axes, ReportError> {
         let check = Check::new(&self.title);
         check.series_count("series", self.series.len())?;
         let mut xs = Vec::new();
         let mut ys = Vec::new();
         for s in &self.series {
             let what = format!("series {:?}", s.name);
-            check.non_empty(&format!("{what} x"), s.x.len())?;
-            check.values(&format!("{what} x"), &s.x, s.x.len())?;
-            check.values(&format!("{what} y"), &s.y, s.x.len())?;
+            check.points(&what, &s.x, &s.y)?;
             if let Some(spread) = &s.spread {
                 spread.check(&check, &what, &s.y)?;
                 ys.extend(spread.all_bounds(&s.y));
@@ -97,13 +86,13 @@ impl Figure for LineChart {
             xs.extend_from_slice(&s.x);
             ys.extend_from_slice(&s.y);
         }
-        Ok(Plan {
+        Ok(Axes {
             x: check.axis("x range", &xs, None, Fit::Padded)?,
             y: check.axis("y range", &ys, self.y_range, Fit::Padded)?,
         })
     }
 
-    fn sizes(&self, _: &Plan) -> Sizes {
+    fn sizes(&self, _: &Axes) -> Sizes {
         Sizes {
             default: (800, 500),
             min: (320, 240),
@@ -112,58 +101,43 @@ impl Figure for LineChart {
 
     fn draw<DB: DrawingBackend>(
         &self,
-        plan: &Plan,
+        plan: &Axes,
         root: &DrawingArea<DB, Shift>,
         th: &Theme,
     ) -> DrawResult<(), DB> {
-        let legend: Vec<LegendEntry> = self
-            .series
-            .iter()
-            .enumerate()
-            .map(|(i, s)| LegendEntry {
-                name: s.name.clone(),
-                color: series_color(i),
-                swatch: match (&s.spread, s.markers) {
-                    (Some(_), _) => Swatch::Band,
-                    (None, true) => Swatch::Line(Some(Marker::for_series(i))),
-                    (None, false) => Swatch::Line(None),
-                },
-            })
-            .collect();
-        let body = frame(root, th, &self.title, &legend)?;
-        let left = left_label_width(&body, th, &[&plan.y], true)?;
-        let text = PanelText {
-            x_desc: Some(&self.x_label),
-            y_desc: Some(&self.y_label),
-            x_tick_labels: true,
-            x_grid: true,
-        };
-        let mut chart = xy_panel(&body, th, &plan.x, &plan.y, &text, left)?;
-        // Bands first, so that every line stays visible on top of every band.
-        for (i, s) in self.series.iter().enumerate() {
-            if let Some(spread) = &s.spread {
-                let n = s.y.len();
-                let upper = (0..n).map(|k| (s.x[k], spread.bounds(&s.y, k).1));
-                let lower = (0..n).rev().map(|k| (s.x[k], spread.bounds(&s.y, k).0));
-                let outline: Vec<(f64, f64)> = upper.chain(lower).collect();
-                let fill = series_color(i).mix(BAND_ALPHA).filled();
-                chart.draw_series(std::iter::once(Polygon::new(outline, fill)))?;
+        let legend = series_legend(self.series.iter().map(|s| s.name.as_str()), |i| {
+            match (&self.series[i].spread, self.series[i].markers) {
+                (Some(_), _) => Swatch::Band,
+                (None, true) => Swatch::Line(Some(Marker::for_series(i))),
+                (None, false) => Swatch::Line(None),
             }
-        }
-        for (i, s) in self.series.iter().enumerate() {
-            let color = series_color(i);
-            let points = s.x.iter().copied().zip(s.y.iter().copied());
-            chart.draw_series(PlottersLine::new(
-                points,
-                color.stroke_width(th.line_width()),
-            ))?;
-            if s.markers {
-                for (x, y) in s.x.iter().zip(&s.y) {
-                    let at = chart.backend_coord(&(*x, *y));
-                    draw_marker(root, th, at, Marker::for_series(i), color.filled())?;
+        });
+        let text = PanelText::labelled(&self.x_label, &self.y_label);
+        single_panel(root, th, &self.title, &legend, plan, &text, |chart| {
+            // Bands first, so that every line stays visible on top of every band.
+            for (i, s) in self.series.iter().enumerate() {
+                if let Some(spread) = &s.spread {
+                    let n = s.y.len();
+                    let upper = (0..n).map(|k| (s.x[k], spread.bounds(&s.y, k).1));
+                    let lower = (0..n).rev().map(|k| (s.x[k], spread.bounds(&s.y, k).0));
+                    let outline: Vec<(f64, f64)> = upper.chain(lower).collect();
+                    let fill = series_color(i).mix(BAND_ALPHA).filled();
+                    chart.draw_series(std::iter::once(Polygon::new(outline, fill)))?;
                 }
             }
-        }
-        Ok(())
+            for (i, s) in self.series.iter().enumerate() {
+                let color = series_color(i);
+                let points = || s.x.iter().copied().zip(s.y.iter().copied());
+                chart.draw_series(PlottersLine::new(
+                    points(),
+                    color.stroke_width(th.line_width()),
+                ))?;
+                if s.markers {
+                    let marker = Marker::for_series(i);
+                    draw_markers(root, th, chart, points(), marker, color.filled())?;
+                }
+            }
+            Ok(())
+        })
     }
 }

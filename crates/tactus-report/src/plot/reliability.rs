@@ -14,8 +14,8 @@ use serde::{Deserialize, Serialize};
 use super::axis::Axis;
 use super::check::Check;
 use super::frame::{
-    DrawResult, LegendEntry, Marker, PanelText, Swatch, dashes, draw_marker, frame,
-    left_label_width, xy_panel,
+    DrawResult, LegendEntry, Marker, PanelText, Swatch, dashes, draw_markers, frame,
+    left_label_width, series_legend, xy_panel,
 };
 use super::theme::{MUTED, Theme, series_color};
 use super::{Figure, Sizes};
@@ -171,10 +171,6 @@ pub(crate) struct Plan {
 impl Figure for ReliabilityDiagram {
     type Plan = Plan;
 
-    fn title(&self) -> &str {
-        &self.title
-    }
-
     fn plan(&self) -> Result<Plan, ReportError> {
         let check = Check::new(&self.title);
         check.series_count("curves", self.curves.len())?;
@@ -210,21 +206,10 @@ impl Figure for ReliabilityDiagram {
         root: &DrawingArea<DB, Shift>,
         th: &Theme,
     ) -> DrawResult<(), DB> {
-        let mut legend: Vec<LegendEntry> = self
-            .curves
-            .iter()
-            .enumerate()
-            .map(|(i, c)| LegendEntry {
-                name: c.name.clone(),
-                color: series_color(i),
-                swatch: Swatch::Line(Some(Marker::for_series(i))),
-            })
-            .collect();
-        legend.push(LegendEntry {
-            name: "perfectly calibrated".to_string(),
-            color: MUTED,
-            swatch: Swatch::Dashed,
+        let mut legend = series_legend(self.curves.iter().map(|c| c.name.as_str()), |i| {
+            Swatch::Line(Some(Marker::for_series(i)))
         });
+        legend.push(LegendEntry::reference("perfectly calibrated"));
         let body = frame(root, th, &self.title, &legend)?;
         let (_, height) = body.dim_in_pixel();
         let (upper, lower) = body.split_vertically((f64::from(height) * 0.7) as i32);
@@ -248,18 +233,11 @@ impl Figure for ReliabilityDiagram {
                 curve.points(),
                 color.stroke_width(th.line_width()),
             ))?;
-            for point in curve.points() {
-                let at = chart.backend_coord(&point);
-                draw_marker(root, th, at, Marker::for_series(i), color.filled())?;
-            }
+            let marker = Marker::for_series(i);
+            draw_markers(root, th, &chart, curve.points(), marker, color.filled())?;
         }
 
-        let histogram = PanelText {
-            x_desc: Some(&self.x_label),
-            y_desc: Some("count"),
-            x_tick_labels: true,
-            x_grid: true,
-        };
+        let histogram = PanelText::labelled(&self.x_label, "count");
         let mut counts = xy_panel(&lower, th, p, &plan.counts, &histogram, left)?;
         let n = self.curves.len() as f64;
         for (i, curve) in self.curves.iter().enumerate() {

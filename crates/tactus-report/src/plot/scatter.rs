@@ -5,11 +5,11 @@ use plotters::prelude::{DrawingBackend, PathElement};
 use plotters::style::Color;
 use serde::{Deserialize, Serialize};
 
-use super::axis::{Axis, Fit};
+use super::axis::Fit;
 use super::check::Check;
 use super::frame::{
-    DrawResult, LegendEntry, Marker, PanelText, Swatch, dashes, draw_marker, frame,
-    left_label_width, xy_panel,
+    Axes, DrawResult, LegendEntry, Marker, PanelText, Swatch, dashes, draw_markers, series_legend,
+    single_panel,
 };
 use super::theme::{MUTED, Theme, series_color};
 use super::{Figure, Sizes};
@@ -43,28 +43,16 @@ impl ScatterSeries {
     }
 }
 
-pub(crate) struct Plan {
-    x: Axis,
-    y: Axis,
-}
-
 impl Figure for ScatterPlot {
-    type Plan = Plan;
+    type Plan = Axes;
 
-    fn title(&self) -> &str {
-        &self.title
-    }
-
-    fn plan(&self) -> Result<Plan, ReportError> {
+    fn plan(&self) -> Result<Axes, ReportError> {
         let check = Check::new(&self.title);
         check.series_count("series", self.series.len())?;
         let mut xs = Vec::new();
         let mut ys = Vec::new();
         for s in &self.series {
-            let what = format!("series {:?}", s.name);
-            check.non_empty(&format!("{what} x"), s.x.len())?;
-            check.values(&format!("{what} x"), &s.x, s.x.len())?;
-            check.values(&format!("{what} y"), &s.y, s.x.len())?;
+            check.points(&format!("series {:?}", s.name), &s.x, &s.y)?;
             xs.extend_from_slice(&s.x);
             ys.extend_from_slice(&s.y);
         }
@@ -72,18 +60,18 @@ impl Figure for ScatterPlot {
             // One range for both axes, so that y = x runs corner to corner at 45 degrees.
             let both: Vec<f64> = xs.iter().chain(&ys).copied().collect();
             let axis = check.axis("data range", &both, None, Fit::Padded)?;
-            return Ok(Plan {
+            return Ok(Axes {
                 x: axis.clone(),
                 y: axis,
             });
         }
-        Ok(Plan {
+        Ok(Axes {
             x: check.axis("x range", &xs, None, Fit::Padded)?,
             y: check.axis("y range", &ys, None, Fit::Padded)?,
         })
     }
 
-    fn sizes(&self, _: &Plan) -> Sizes {
+    fn sizes(&self, _: &Axes) -> Sizes {
         if self.identity_line {
             Sizes {
                 default: (620, 640),
@@ -99,50 +87,32 @@ impl Figure for ScatterPlot {
 
     fn draw<DB: DrawingBackend>(
         &self,
-        plan: &Plan,
+        plan: &Axes,
         root: &DrawingArea<DB, Shift>,
         th: &Theme,
     ) -> DrawResult<(), DB> {
-        let mut legend: Vec<LegendEntry> = self
-            .series
-            .iter()
-            .enumerate()
-            .map(|(i, s)| LegendEntry {
-                name: s.name.clone(),
-                color: series_color(i),
-                swatch: Swatch::Point(Marker::for_series(i)),
-            })
-            .collect();
+        let mut legend = series_legend(self.series.iter().map(|s| s.name.as_str()), |i| {
+            Swatch::Point(Marker::for_series(i))
+        });
         if self.identity_line {
-            legend.push(LegendEntry {
-                name: "y = x".to_string(),
-                color: MUTED,
-                swatch: Swatch::Dashed,
-            });
+            legend.push(LegendEntry::reference("y = x"));
         }
-        let body = frame(root, th, &self.title, &legend)?;
-        let left = left_label_width(&body, th, &[&plan.y], true)?;
-        let text = PanelText {
-            x_desc: Some(&self.x_label),
-            y_desc: Some(&self.y_label),
-            x_tick_labels: true,
-            x_grid: true,
-        };
-        let mut chart = xy_panel(&body, th, &plan.x, &plan.y, &text, left)?;
-        if self.identity_line {
-            let (lo, hi) = (plan.x.lo, plan.x.hi);
-            let style = MUTED.stroke_width(th.upx(1.5));
-            chart
-                .draw_series(dashes((lo, lo), (hi, hi), 30).map(|d| PathElement::new(d, style)))?;
-        }
-        for (i, s) in self.series.iter().enumerate() {
-            // Slightly translucent, so that piles of overlapping points read as denser.
-            let style = series_color(i).mix(0.8).filled();
-            for (x, y) in s.x.iter().zip(&s.y) {
-                let at = chart.backend_coord(&(*x, *y));
-                draw_marker(root, th, at, Marker::for_series(i), style)?;
+        let text = PanelText::labelled(&self.x_label, &self.y_label);
+        single_panel(root, th, &self.title, &legend, plan, &text, |chart| {
+            if self.identity_line {
+                let (lo, hi) = (plan.x.lo, plan.x.hi);
+                let style = MUTED.stroke_width(th.upx(1.5));
+                chart.draw_series(
+                    dashes((lo, lo), (hi, hi), 30).map(|d| PathElement::new(d, style)),
+                )?;
             }
-        }
-        Ok(())
+            for (i, s) in self.series.iter().enumerate() {
+                // Slightly translucent, so that piles of overlapping points read as denser.
+                let style = series_color(i).mix(0.8).filled();
+                let points = s.x.iter().copied().zip(s.y.iter().copied());
+                draw_markers(root, th, chart, points, Marker::for_series(i), style)?;
+            }
+            Ok(())
+        })
     }
 }

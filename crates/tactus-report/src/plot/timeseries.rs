@@ -14,7 +14,7 @@ use serde::{Deserialize, Serialize};
 use super::axis::{Axis, Fit, PAD};
 use super::check::Check;
 use super::frame::{
-    DrawResult, LegendEntry, PanelText, Swatch, dashes, frame, left_label_width, panel_title,
+    DrawResult, PanelText, Swatch, dashes, frame, left_label_width, panel_title, series_legend,
     xy_panel,
 };
 use super::theme::{MUTED, Role, Theme, anchored, series_color};
@@ -86,10 +86,6 @@ const PANEL_HEIGHT: u32 = 190;
 impl Figure for TimeSeriesChart {
     type Plan = Plan;
 
-    fn title(&self) -> &str {
-        &self.title
-    }
-
     fn plan(&self) -> Result<Plan, ReportError> {
         let check = Check::new(&self.title);
         check.non_empty("time", self.time.len())?;
@@ -152,15 +148,10 @@ impl Figure for TimeSeriesChart {
         root: &DrawingArea<DB, Shift>,
         th: &Theme,
     ) -> DrawResult<(), DB> {
-        let legend: Vec<LegendEntry> = plan
-            .channels
-            .iter()
-            .map(|name| LegendEntry {
-                name: name.clone(),
-                color: plan.color_of(name),
-                swatch: Swatch::Line(None),
-            })
-            .collect();
+        // Channel `i` is drawn in the palette's colour `i` (`Plan::color_of`).
+        let legend = series_legend(plan.channels.iter().map(String::as_str), |_| {
+            Swatch::Line(None)
+        });
         let body = frame(root, th, &self.title, &legend)?;
         let left = left_label_width(&body, th, &plan.y.iter().collect::<Vec<_>>(), true)?;
 
@@ -231,10 +222,8 @@ impl Figure for TimeSeriesChart {
             };
             let area = panel_title(&area, th, &panel.title, left as i32)?;
             let text = PanelText {
-                x_desc: Some(&self.time_label),
-                y_desc: Some(&panel.y_label),
                 x_tick_labels: last,
-                x_grid: true,
+                ..PanelText::labelled(&self.time_label, &panel.y_label)
             };
             let y_axis = &plan.y[p];
             let mut chart = xy_panel(&area, th, &plan.time, y_axis, &text, left)?;
