@@ -7,7 +7,7 @@ use std::path::Path;
 use tactus_experiments::pictures::{Pictures, Series};
 
 use tactus_experiments::lfd::simulate::Source;
-use tactus_experiments::lfd::{Confusion, LfdResult, SimulationResult};
+use tactus_experiments::lfd::{Confusion, LfdResult, Recognition, SimulationResult};
 
 use crate::error::ReportError;
 use crate::html::{Headline, Report};
@@ -79,6 +79,9 @@ pub fn summary_table(r: &LfdResult) -> Result<Table, ReportError> {
         "combined: posture until the HMMs have {} observations",
         r.combined.switch_observations
     );
+    // A recogniser beyond the paper, on the four grasps.
+    let improved =
+        |name, rec: &Recognition| (name, "4", rec.complete.accuracy, rec.half.accuracy, false);
     let rows: [(&str, &str, f64, f64, bool); 8] = [
         (
             "faithful HMMs",
@@ -87,27 +90,9 @@ pub fn summary_table(r: &LfdResult) -> Result<Table, ReportError> {
             r.half_accuracy,
             true,
         ),
-        (
-            "continuous HMMs (improved)",
-            "4",
-            r.continuous.complete.accuracy,
-            r.continuous.half.accuracy,
-            false,
-        ),
-        (
-            "posture (improved)",
-            "4",
-            r.improved.complete.accuracy,
-            r.improved.half.accuracy,
-            false,
-        ),
-        (
-            combined.as_str(),
-            "4",
-            r.combined.recognition.complete.accuracy,
-            r.combined.recognition.half.accuracy,
-            false,
-        ),
+        improved("continuous HMMs (improved)", &r.continuous),
+        improved("posture (improved)", &r.improved),
+        improved(combined.as_str(), &r.combined.recognition),
         (
             "faithful HMMs, judged coarse",
             "3",
@@ -305,19 +290,18 @@ fn confusion_image(title: &str, c: &Confusion) -> Heatmap {
 /// `lfd_table_ii`, as SVG and PNG).
 pub fn figures(r: &LfdResult, out: &Path) -> Result<Vec<(Rendered, String)>, ReportError> {
     let fig6 = render(&Chart::from(fig6_chart(r)), &out.join("lfd_fig6"))?;
-    let t1 = render(
-        &Chart::from(confusion_image(
-            "Table I, at completion",
-            &r.complete_confusion,
-        )),
-        &out.join("lfd_table_i"),
+    let image = |title: &str, c: &Confusion, stem: &str| {
+        render(&Chart::from(confusion_image(title, c)), &out.join(stem))
+    };
+    let t1 = image(
+        "Table I, at completion",
+        &r.complete_confusion,
+        "lfd_table_i",
     )?;
-    let t2 = render(
-        &Chart::from(confusion_image(
-            "Table II, at half completion",
-            &r.half_confusion,
-        )),
-        &out.join("lfd_table_ii"),
+    let t2 = image(
+        "Table II, at half completion",
+        &r.half_confusion,
+        "lfd_table_ii",
     )?;
     Ok(vec![
         (
@@ -365,20 +349,26 @@ pub fn section(
         r.observations.mean_seq_len_at_completion
     ));
     s.command(format!("tactus lfd experiment --seed {} --out DIR", r.seed));
-    s.headline(Headline {
-        figure: "Paper 004 Table I: grasps recognised at completion".into(),
-        paper: Some(Value::percent(r.paper_complete_accuracy, 0)),
-        faithful: Some(Value::percent(r.complete_accuracy, 0)),
-        improved: Some(Value::percent(r.improved.complete.accuracy, 0)),
+    // The accuracies of the paper, of the faithful recogniser and of the posture recogniser.
+    let headline = |figure: &str, paper: f64, faithful: f64, improved: f64| Headline {
+        figure: figure.into(),
+        paper: Some(Value::percent(paper, 0)),
+        faithful: Some(Value::percent(faithful, 0)),
+        improved: Some(Value::percent(improved, 0)),
         peer: None,
-    });
-    s.headline(Headline {
-        figure: "Paper 004 Table II: grasps recognised at half completion".into(),
-        paper: Some(Value::percent(r.paper_half_accuracy, 0)),
-        faithful: Some(Value::percent(r.half_accuracy, 0)),
-        improved: Some(Value::percent(r.improved.half.accuracy, 0)),
-        peer: None,
-    });
+    };
+    s.headline(headline(
+        "Paper 004 Table I: grasps recognised at completion",
+        r.paper_complete_accuracy,
+        r.complete_accuracy,
+        r.improved.complete.accuracy,
+    ));
+    s.headline(headline(
+        "Paper 004 Table II: grasps recognised at half completion",
+        r.paper_half_accuracy,
+        r.half_accuracy,
+        r.improved.half.accuracy,
+    ));
     s.table(summary_table(r)?);
     s.table(confusion_table(
         "Table I: grasp recognition at completion (ours (paper))",
