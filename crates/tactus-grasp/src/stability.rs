@@ -353,10 +353,7 @@ impl Dataset {
                 first.object, other.object
             )));
         }
-        let spec = variant.feature_spec(params, None);
-        let mut d = Self::from_records(records, spec, first.object.clone())?;
-        d.variant = Some(variant);
-        Ok(d)
+        Self::of_variant(records, variant, None, params, first.object.clone())
     }
 
     /// One data set over several objects, with object identity and descriptors as features
@@ -367,8 +364,26 @@ impl Dataset {
         objects: ObjectFeatures,
         params: &StabilityParams,
     ) -> Result<Self, GraspError> {
-        let spec = variant.feature_spec(params, Some(objects));
-        let mut d = Self::from_records(records, spec, "all objects".into())?;
+        Self::of_variant(
+            records,
+            variant,
+            Some(objects),
+            params,
+            "all objects".into(),
+        )
+    }
+
+    /// [`Dataset::from_records`] with the features of `variant` (and `objects`' descriptors
+    /// for a data set across objects), the variant kept with the data.
+    fn of_variant(
+        records: &[GraspRecord],
+        variant: Variant,
+        objects: Option<ObjectFeatures>,
+        params: &StabilityParams,
+        name: String,
+    ) -> Result<Self, GraspError> {
+        let spec = variant.feature_spec(params, objects);
+        let mut d = Self::from_records(records, spec, name)?;
         d.variant = Some(variant);
         Ok(d)
     }
@@ -1562,6 +1577,14 @@ mod tests {
         }
     }
 
+    /// `n` of [`records`], their tactile-and-pose data set and [`small_params`].
+    fn tactile_pose(n: u64) -> (Vec<GraspRecord>, StabilityParams, Dataset) {
+        let recs = records(n);
+        let p = small_params();
+        let d = Dataset::for_variant(&recs, Variant::TactilePose, &p).unwrap();
+        (recs, p, d)
+    }
+
     #[test]
     fn solver_spikes_are_left_out_of_learning_and_counted() {
         let mut recs = records(20);
@@ -1610,9 +1633,7 @@ mod tests {
 
     #[test]
     fn cross_validation_learns_and_is_deterministic() {
-        let recs = records(60);
-        let p = small_params();
-        let d = Dataset::for_variant(&recs, Variant::TactilePose, &p).unwrap();
+        let (_, p, d) = tactile_pose(60);
         let cv = cross_validate(&d, &p).unwrap();
         let acc = cv.best().1.pooled.accuracy;
         let base = baselines(&d, &folds_for(&d, &p).unwrap(), &p).unwrap();
@@ -1638,9 +1659,7 @@ mod tests {
     #[test]
     fn an_interrupted_grid_resumes_with_the_folds_it_had_not_done_to_the_same_bytes() {
         use tactus_learn::checkpoint::MemoryStore;
-        let recs = records(60);
-        let p = small_params();
-        let d = Dataset::for_variant(&recs, Variant::TactilePose, &p).unwrap();
+        let (_, p, d) = tactile_pose(60);
         let folds = folds_for(&d, &p).unwrap();
         let whole = serde_json::to_vec(&cross_validate_in(&d, &folds, &p).unwrap()).unwrap();
         let fits = std::sync::atomic::AtomicUsize::new(0);
@@ -1682,31 +1701,26 @@ mod tests {
         };
         let want_other =
             serde_json::to_vec(&cross_validate_in(&d, &folds, &other).unwrap()).unwrap();
-        let mut store = MemoryStore::new(1, 0);
-        store.bytes = saved.clone();
-        let cv = cross_validate_checkpointed(&d, &folds, &other, &|| (), &mut store).unwrap();
-        assert_eq!(serde_json::to_vec(&cv).unwrap(), want_other);
-        assert!(
-            matches!(&store.starts[0], Start::Restarted { why } if why.contains("other data")),
-            "{:?}",
-            store.starts
-        );
-        let mut store = MemoryStore::new(1, 0);
-        store.bytes = saved.map(|b| b[..b.len() - 3].to_vec());
-        let cv = cross_validate_checkpointed(&d, &folds, &p, &|| (), &mut store).unwrap();
-        assert_eq!(serde_json::to_vec(&cv).unwrap(), whole);
-        assert!(
-            matches!(&store.starts[0], Start::Restarted { why } if why.contains("unreadable")),
-            "{:?}",
-            store.starts
-        );
+        // Started from `bytes`, the search starts over, says why, and gives `want`.
+        let restarted = |bytes, params: &StabilityParams, want: &[u8], reason: &str| {
+            let mut store = MemoryStore::new(1, 0);
+            store.bytes = bytes;
+            let cv = cross_validate_checkpointed(&d, &folds, params, &|| (), &mut store).unwrap();
+            assert_eq!(serde_json::to_vec(&cv).unwrap(), want);
+            assert!(
+                matches!(&store.starts[0], Start::Restarted { why } if why.contains(reason)),
+                "{:?}",
+                store.starts
+            );
+        };
+        restarted(saved.clone(), &other, &want_other, "other data");
+        let broken = saved.map(|b| b[..b.len() - 3].to_vec());
+        restarted(broken, &p, &whole, "unreadable");
     }
 
     #[test]
     fn rbf_svm_baseline_searches_its_grid_in_the_same_folds() {
-        let recs = records(60);
-        let p = small_params();
-        let d = Dataset::for_variant(&recs, Variant::TactilePose, &p).unwrap();
+        let (_, p, d) = tactile_pose(60);
         let folds = folds_for(&d, &p).unwrap();
         let base = baselines(&d, &folds, &p).unwrap();
         // 4 costs x 3 widths, scored on every grasp once.
@@ -1736,9 +1750,7 @@ mod tests {
 
     #[test]
     fn trained_model_round_trips_and_refuses_other_layouts() {
-        let recs = records(40);
-        let p = small_params();
-        let d = Dataset::for_variant(&recs, Variant::TactilePose, &p).unwrap();
+        let (recs, p, d) = tactile_pose(40);
         let point = GridPoint {
             sigma_t: Some(2.0),
             sigma_a: Some(0.3),
