@@ -550,9 +550,11 @@ fn parse_named<T>(
     parse(s).ok_or_else(|| content_err(path, format!("row {row}: unknown {what} {s:?}")))
 }
 
-fn pose(path: &Path, v: &[f64], what: &str, row: usize) -> Result<Pose, IoError> {
+/// Row `i` of the pose column `name`: the position, then the orientation (w, x, y, z).
+fn pose_row(path: &Path, b: &RecordBatch, name: &str, i: usize) -> Result<Pose, IoError> {
+    let v = list_row(path, b, name, 7, i)?;
     Pose::from_arrays([v[0], v[1], v[2]], [v[3], v[4], v[5], v[6]])
-        .map_err(|e| content_err(path, format!("row {row}: {what}: {e}")))
+        .map_err(|e| content_err(path, format!("row {i}: {name}: {e}")))
 }
 
 fn records_of(
@@ -607,19 +609,9 @@ fn records_of(
             )?,
             approach: parse_named(path, "approach", approach.value(i), Approach::parse, i)?,
             seed_grasp: seed_grasp.value(i),
-            planned_pose: pose(
-                path,
-                &list_row(path, b, "planned_pose", 7, i)?,
-                "planned_pose",
-                i,
-            )?,
-            true_pose: pose(path, &list_row(path, b, "true_pose", 7, i)?, "true_pose", i)?,
-            tracked_pose: pose(
-                path,
-                &list_row(path, b, "tracked_pose", 7, i)?,
-                "tracked_pose",
-                i,
-            )?,
+            planned_pose: pose_row(path, b, "planned_pose", i)?,
+            true_pose: pose_row(path, b, "true_pose", i)?,
+            tracked_pose: pose_row(path, b, "tracked_pose", i)?,
             approach_angle: finite("approach_angle", angle.value(i))?,
             joints: JointState {
                 position: list_row(path, b, "joint_position", nj, i)?,
