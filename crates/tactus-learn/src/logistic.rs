@@ -463,15 +463,7 @@ impl Newton {
 impl MultinomialFit {
     /// Class probabilities for one sample (its `p` columns), class 0 first.
     pub fn predict_proba(&self, x: &[f64]) -> Result<Vec<f64>, LearnError> {
-        let p = self.params.nrows();
-        if x.len() != p {
-            return Err(LearnError::Dimension {
-                what: "logistic regression input".into(),
-                expected: format!("{p} columns"),
-                got: format!("{} columns", x.len()),
-            });
-        }
-        check_finite_slice("logistic regression input", x)?;
+        check_input(x, self.params.nrows())?;
         let mut eta = Vec::with_capacity(self.n_classes);
         eta.push(0.0);
         for k in 0..self.n_classes - 1 {
@@ -489,17 +481,22 @@ impl MultinomialFit {
 impl BinaryFit {
     /// `p(class 1 | x)`.
     pub fn predict_proba(&self, x: &[f64]) -> Result<f64, LearnError> {
-        if x.len() != self.params.len() {
-            return Err(LearnError::Dimension {
-                what: "logistic regression input".into(),
-                expected: format!("{} columns", self.params.len()),
-                got: format!("{} columns", x.len()),
-            });
-        }
-        check_finite_slice("logistic regression input", x)?;
+        check_input(x, self.params.len())?;
         let eta: f64 = x.iter().zip(&self.params).map(|(a, b)| a * b).sum();
         Ok(crate::klr::sigmoid(eta))
     }
+}
+
+/// A sample to predict on: one finite value for each of the model's `p` columns.
+fn check_input(x: &[f64], p: usize) -> Result<(), LearnError> {
+    if x.len() != p {
+        return Err(LearnError::Dimension {
+            what: "logistic regression input".into(),
+            expected: format!("{p} columns"),
+            got: format!("{} columns", x.len()),
+        });
+    }
+    check_finite_slice("logistic regression input", x)
 }
 
 fn softmax(eta: &[f64]) -> Vec<f64> {
