@@ -2,31 +2,38 @@
 //! refused before anything runs.
 use tactus_core::{GraspRecord, TrialId};
 use tactus_sim::Catalog;
-use tactus_sim::collect::{CollectionParams, Protocol, collect};
+use tactus_sim::collect::{CollectError, CollectionParams, CollectionReport, Protocol, collect};
 use tactus_sim::trial::TrialConfig;
 
-fn run(threads: usize, params: &CollectionParams) -> Vec<GraspRecord> {
+/// Collects `objects` of the default catalog into memory, leaving out the trials `done` names.
+fn collect_records(
+    params: &CollectionParams,
+    objects: &[(String, usize)],
+    done: &(dyn Fn(&str, TrialId) -> bool + Sync),
+) -> Result<(Vec<GraspRecord>, CollectionReport), CollectError<std::io::Error>> {
     let catalog = Catalog::default_catalog().unwrap();
+    let mut out = Vec::new();
+    let report = collect(
+        &catalog,
+        params,
+        objects,
+        done,
+        &mut |r: &[GraspRecord]| {
+            out.extend_from_slice(r);
+            Ok::<(), std::io::Error>(())
+        },
+        &|_| {},
+    )?;
+    Ok((out, report))
+}
+
+fn run(threads: usize, params: &CollectionParams) -> Vec<GraspRecord> {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
         .unwrap();
-    let mut out = Vec::new();
-    pool.install(|| {
-        collect(
-            &catalog,
-            params,
-            &[("detergent_bottle".into(), 6), ("mug".into(), 4)],
-            &|_, _| false,
-            &mut |r: &[GraspRecord]| {
-                out.extend_from_slice(r);
-                Ok::<(), std::io::Error>(())
-            },
-            &|_| {},
-        )
-        .unwrap()
-    });
-    out
+    let objects = [("detergent_bottle".into(), 6), ("mug".into(), 4)];
+    pool.install(|| collect_records(params, &objects, &|_, _| false).unwrap().0)
 }
 
 fn params() -> CollectionParams {
@@ -53,65 +60,29 @@ fn the_same_seed_gives_the_same_records_on_one_or_two_threads() {
 
 #[test]
 fn done_trials_are_skipped() {
-    let catalog = Catalog::default_catalog().unwrap();
-    let mut seen = Vec::new();
     let skip_first = |_: &str, id: TrialId| id.index == 0;
-    let report = collect(
-        &catalog,
-        &params(),
-        &[("mug".into(), 3)],
-        &skip_first,
-        &mut |r: &[GraspRecord]| {
-            seen.extend(r.iter().map(|r| r.trial.index));
-            Ok::<(), std::io::Error>(())
-        },
-        &|_| {},
-    )
-    .unwrap();
+    let (records, report) = collect_records(&params(), &[("mug".into(), 3)], &skip_first).unwrap();
+    let seen: Vec<u64> = records.iter().map(|r| r.trial.index).collect();
     assert_eq!(seen, vec![1, 2]);
     assert_eq!(report.run, 2);
 }
 
 #[test]
 fn bad_input_is_refused_with_a_clear_error() {
-    let catalog = Catalog::default_catalog().unwrap();
+    let refusal = |params: &CollectionParams, object: &str| {
+        collect_records(params, &[(object.into(), 1)], &|_, _| false)
+            .unwrap_err()
+            .to_string()
+    };
     let mut bad = params();
     bad.trial.slip_threshold = f64::NAN;
-    let sink = &mut |_: &[GraspRecord]| Ok::<(), std::io::Error>(());
-    let err = collect(
-        &catalog,
-        &bad,
-        &[("mug".into(), 1)],
-        &|_, _| false,
-        sink,
-        &|_| {},
-    )
-    .unwrap_err()
-    .to_string();
+    let err = refusal(&bad, "mug");
     assert!(err.contains("slip_threshold"), "{err}");
-    let err = collect(
-        &catalog,
-        &params(),
-        &[("teapot".into(), 1)],
-        &|_, _| false,
-        sink,
-        &|_| {},
-    )
-    .unwrap_err()
-    .to_string();
+    let err = refusal(&params(), "teapot");
     assert!(err.contains("teapot") && err.contains("mug"), "{err}");
     let mut hand = params();
     hand.hand = "shadow".into();
-    let err = collect(
-        &catalog,
-        &hand,
-        &[("mug".into(), 1)],
-        &|_, _| false,
-        sink,
-        &|_| {},
-    )
-    .unwrap_err()
-    .to_string();
+    let err = refusal(&hand, "mug");
     assert!(err.contains("shadow") && err.contains("sdh"), "{err}");
     // A malformed configuration file names the problem.
     let err = toml::from_str::<TrialConfig>("slip_threshhold = 0.01")
