@@ -16,46 +16,15 @@
 //! | 251 steps | 81 us | 4.08 ms | 50 |
 //! | 7 passes (420 steps) | 160 us | 7.10 ms | 44 |
 use criterion::{Criterion, criterion_group, criterion_main};
-use serde::Deserialize;
-use tactus_learn::rows::RowMatrix;
-use tactus_learn::som::{Order, Schedule, Som, SomInit, SomParams};
 
-#[derive(Deserialize)]
-struct Fixture {
-    rows: usize,
-    cols: usize,
-    sigma: f64,
-    learning_rate: f64,
-    data: Vec<Vec<f64>>,
-    initial_weights: Vec<Vec<f64>>,
-    iterations: Run,
-    epochs: Run,
-}
-
-#[derive(Deserialize)]
-struct Run {
-    num_iteration: u64,
-}
+#[path = "../tests/support/som_fixture.rs"]
+mod som_fixture;
 
 fn bench(c: &mut Criterion) {
-    let fx: Fixture =
-        serde_json::from_str(include_str!("../tests/fixtures/som_minisom.json")).unwrap();
-    let data = RowMatrix::from_rows(&fx.data).unwrap();
-    let som = |schedule| {
-        Som::new(SomParams {
-            rows: fx.rows,
-            cols: fx.cols,
-            sigma: fx.sigma,
-            learning_rate: fx.learning_rate,
-            schedule,
-            order: Order::Sequential,
-            init: SomInit::Weights(fx.initial_weights.clone()),
-            seed: 0,
-        })
-        .unwrap()
-    };
-    let steps = som(Schedule::Iterations(fx.iterations.num_iteration));
-    let passes = som(Schedule::Epochs(fx.epochs.num_iteration));
+    let fx = som_fixture::fixture();
+    let data = fx.data();
+    let steps = fx.som(&fx.iterations);
+    let passes = fx.som(&fx.epochs);
     let mut group = c.benchmark_group("som");
     group.bench_function("train_5x4_n60_dim7_251_steps", |b| {
         b.iter(|| steps.fit(&data).unwrap())

@@ -2,34 +2,14 @@
 //! bench/peers/minisom_fixture.py): from the same initial weights, a 5 x 4 Gaussian map trained
 //! in sequential order for 251 steps and for 7 passes ends with the same weights (1e-6), the
 //! same winner for every sample, and the same quantisation and topographic errors (1e-6).
-use serde::Deserialize;
 use tactus_learn::rows::RowMatrix;
-use tactus_learn::som::{Order, Schedule, Som, SomInit, SomParams};
+
+#[path = "support/som_fixture.rs"]
+mod som_fixture;
+
+use som_fixture::{Fixture, Run, fixture};
 
 const TOL: f64 = 1e-6;
-
-#[derive(Deserialize)]
-struct Fixture {
-    minisom_version: String,
-    rows: usize,
-    cols: usize,
-    sigma: f64,
-    learning_rate: f64,
-    data: Vec<Vec<f64>>,
-    initial_weights: Vec<Vec<f64>>,
-    iterations: Run,
-    epochs: Run,
-}
-
-#[derive(Deserialize)]
-struct Run {
-    num_iteration: u64,
-    use_epochs: bool,
-    final_weights: Vec<Vec<f64>>,
-    winners: Vec<usize>,
-    quantization_error: f64,
-    topographic_error: f64,
-}
 
 fn check_run(fx: &Fixture, run: &Run) {
     let what = if run.use_epochs {
@@ -37,25 +17,8 @@ fn check_run(fx: &Fixture, run: &Run) {
     } else {
         "iterations"
     };
-    let schedule = if run.use_epochs {
-        Schedule::Epochs(run.num_iteration)
-    } else {
-        Schedule::Iterations(run.num_iteration)
-    };
-    let data = RowMatrix::from_rows(&fx.data).unwrap();
-    let fit = Som::new(SomParams {
-        rows: fx.rows,
-        cols: fx.cols,
-        sigma: fx.sigma,
-        learning_rate: fx.learning_rate,
-        schedule,
-        order: Order::Sequential,
-        init: SomInit::Weights(fx.initial_weights.clone()),
-        seed: 0,
-    })
-    .unwrap()
-    .fit(&data)
-    .unwrap();
+    let data = fx.data();
+    let fit = fx.som(run).fit(&data).unwrap();
 
     let theirs = RowMatrix::from_rows(&run.final_weights).unwrap();
     assert_eq!(
@@ -97,10 +60,6 @@ fn check_run(fx: &Fixture, run: &Run) {
         "{what} (MiniSom {}): weights within {worst:e}, qe {qe} vs {}, te {te} vs {}",
         fx.minisom_version, run.quantization_error, run.topographic_error
     );
-}
-
-fn fixture() -> Fixture {
-    serde_json::from_str(include_str!("fixtures/som_minisom.json")).unwrap()
 }
 
 #[test]
