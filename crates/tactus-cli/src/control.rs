@@ -339,7 +339,8 @@ fn run_one(
                 csv.push('\n');
             };
             let m = control::run_trial_traced(&world, &cfg, &c, label, &setup, &mut tracer)?;
-            std::fs::write(p, csv).with_context(|| format!("cannot write {}", p.display()))?;
+            tactus_io::atomic::write(p, csv.as_bytes())
+                .with_context(|| format!("cannot write {}", p.display()))?;
             println!("wrote the trace to {}", p.display());
             m
         }
