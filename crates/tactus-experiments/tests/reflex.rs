@@ -3,6 +3,23 @@
 use tactus_experiments::reflex::{self, ReflexConfig, Variant};
 use tactus_sim::{BuiltinHand, Catalog, HandModel};
 
+/// The simulated Ability hand and the default catalog.
+fn ability() -> (HandModel, Catalog) {
+    (
+        HandModel::builtin(BuiltinHand::Ability).unwrap(),
+        Catalog::default_catalog().unwrap(),
+    )
+}
+
+/// Paper 000's configuration on the drill alone, without multi-tool training.
+fn drill_only() -> ReflexConfig {
+    ReflexConfig {
+        tools: vec!["drill".into()],
+        multi_tools: vec![],
+        ..ReflexConfig::default()
+    }
+}
+
 fn small() -> ReflexConfig {
     ReflexConfig {
         placements: 3,
@@ -16,8 +33,7 @@ fn small() -> ReflexConfig {
 
 #[test]
 fn a_small_table_one_has_the_schema_and_repeats() {
-    let hand = HandModel::builtin(BuiltinHand::Ability).unwrap();
-    let catalog = Catalog::default_catalog().unwrap();
+    let (hand, catalog) = ability();
     let cfg = small();
     let run = reflex::run(&hand, &catalog, &cfg, &[Variant::Faithful], 2, 3).unwrap();
     let dir = tempfile::tempdir().unwrap();
@@ -88,13 +104,8 @@ fn readings_at(
 fn the_improved_variant_tells_a_signed_offset_and_leaves_out_a_state_without_data() {
     use rand::SeedableRng;
     use tactus_grasp::reflex::State;
-    let hand = HandModel::builtin(BuiltinHand::Ability).unwrap();
-    let catalog = Catalog::default_catalog().unwrap();
-    let cfg = ReflexConfig {
-        tools: vec!["drill".into()],
-        multi_tools: vec![],
-        ..ReflexConfig::default()
-    };
+    let (hand, catalog) = ability();
+    let cfg = drill_only();
     let worlds = reflex::Worlds::new(&hand, &catalog, &cfg).unwrap();
     // "Too close" and "too far" lie as far from q* each way: |q - q*| cannot tell them apart,
     // q - q* can. No other state has readings (every placement of it left out).
@@ -136,13 +147,8 @@ fn the_improved_variant_tells_a_signed_offset_and_leaves_out_a_state_without_dat
 
 #[test]
 fn the_drill_held_at_its_secure_grasp_holds_and_far_out_of_reach_does_not() {
-    let hand = HandModel::builtin(BuiltinHand::Ability).unwrap();
-    let catalog = Catalog::default_catalog().unwrap();
-    let cfg = ReflexConfig {
-        tools: vec!["drill".into()],
-        multi_tools: vec![],
-        ..ReflexConfig::default()
-    };
+    let (hand, catalog) = ability();
+    let cfg = drill_only();
     let worlds = reflex::Worlds::new(&hand, &catalog, &cfg).unwrap();
     let tools = vec!["drill".to_string()];
     // 9 cm back along the approach the fingers close on air.
@@ -164,8 +170,7 @@ fn the_drill_held_at_its_secure_grasp_holds_and_far_out_of_reach_does_not() {
 
 #[test]
 fn a_training_seed_apart_from_the_trials_seed_moves_the_model_not_the_trials() {
-    let hand = HandModel::builtin(BuiltinHand::Ability).unwrap();
-    let catalog = Catalog::default_catalog().unwrap();
+    let (hand, catalog) = ability();
     let cfg = ReflexConfig {
         tools: vec!["drill".into()],
         impractical: vec![],
@@ -190,17 +195,14 @@ fn a_training_seed_apart_from_the_trials_seed_moves_the_model_not_the_trials() {
 #[test]
 fn the_teachers_checks_keep_only_placements_in_their_state() {
     use tactus_grasp::reflex::State;
-    let hand = HandModel::builtin(BuiltinHand::Ability).unwrap();
-    let catalog = Catalog::default_catalog().unwrap();
+    let (hand, catalog) = ability();
     let cfg = ReflexConfig {
         placements: 2,
         readings: 1,
-        tools: vec!["drill".into()],
-        multi_tools: vec![],
         state_checks: true,
         state_attempts: 4,
         min_fingers: 2,
-        ..ReflexConfig::default()
+        ..drill_only()
     };
     let worlds = reflex::Worlds::new(&hand, &catalog, &cfg).unwrap();
     let refs = reflex::references(&worlds, &cfg, 1).unwrap();
@@ -260,13 +262,8 @@ fn the_teachers_checks_keep_only_placements_in_their_state() {
 
 #[test]
 fn a_pooled_reference_is_the_mean_of_grasps_around_the_secure_pose() {
-    let hand = HandModel::builtin(BuiltinHand::Ability).unwrap();
-    let catalog = Catalog::default_catalog().unwrap();
-    let one = ReflexConfig {
-        tools: vec!["drill".into()],
-        multi_tools: vec![],
-        ..ReflexConfig::default()
-    };
+    let (hand, catalog) = ability();
+    let one = drill_only();
     let worlds = reflex::Worlds::new(&hand, &catalog, &one).unwrap();
     let w = worlds.get("drill").unwrap();
     let q1 = reflex::trial::reference_configuration(w, &one, 1).unwrap();
@@ -296,15 +293,12 @@ fn a_pooled_reference_is_the_mean_of_grasps_around_the_secure_pose() {
 #[test]
 fn with_a_press_force_too_close_is_where_the_palm_presses_the_handle() {
     use tactus_grasp::reflex::State;
-    let hand = HandModel::builtin(BuiltinHand::Ability).unwrap();
-    let catalog = Catalog::default_catalog().unwrap();
+    let (hand, catalog) = ability();
     let cfg = ReflexConfig {
         placements: 2,
         readings: 1,
-        tools: vec!["drill".into()],
-        multi_tools: vec![],
         press_force: Some(100.0),
-        ..ReflexConfig::default()
+        ..drill_only()
     };
     let worlds = reflex::Worlds::new(&hand, &catalog, &cfg).unwrap();
     let refs = reflex::references(&worlds, &cfg, 1).unwrap();

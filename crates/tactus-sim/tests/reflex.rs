@@ -93,6 +93,11 @@ fn gentle_reflex2_over_bottle(readout: Option<Readout>) -> SimHand {
     if let Some(readout) = readout {
         model.pad_params.readout = readout;
     }
+    over_bottle(model)
+}
+
+/// `model` standing over the water bottle, its fingers open, the bottle settled.
+fn over_bottle(model: HandModel) -> SimHand {
     let mut sim = hand_model(model, Some("water_bottle"));
     let catalog = Catalog::default_catalog().unwrap();
     let bottle = catalog.get("water_bottle").unwrap();
@@ -576,14 +581,7 @@ fn an_impedance_wrist_springs_to_its_target_and_yields_to_the_table() {
 /// The ReFlex TakkTile 2 with its MX-28s as the hand file gives them, standing over the water
 /// bottle, its fingers open.
 fn reflex2_over_bottle() -> SimHand {
-    let mut sim = hand("reflex2", Some("water_bottle"));
-    let catalog = Catalog::default_catalog().unwrap();
-    let bottle = catalog.get("water_bottle").unwrap();
-    sim.set_object_pose(&bottle.resting_pose(UnitQuaternion::identity(), 0.0, 0.0, 0.0))
-        .unwrap();
-    sim.teleport_wrist(&palm_down(bottle.size().z + 0.012));
-    sim.step_for(0.3);
-    sim
+    over_bottle(HandModel::resolve("reflex2").unwrap())
 }
 
 /// Winds the three fingers to a target far past the bottle, each under `limit` (N m) if given,
