@@ -766,7 +766,7 @@ mod erased {
 
 /// Trials per tool and the variants of the demo and of the full run: Table I's own 6 trials
 /// with the faithful model and the improved one (the recommended configuration beyond the
-/// paper), or the 50 with every variant.
+/// paper), or 50 with every variant (the 50-trial table, with its confidence intervals).
 pub fn demo_budget(budget: crate::demo::Budget) -> (usize, Vec<Variant>) {
     match budget {
         crate::demo::Budget::Reduced => (6, vec![Variant::Faithful, Variant::Improved]),
