@@ -75,6 +75,11 @@ pub enum Command {
         /// load (N m), and the force the arm's impedance applies to the wrist (N, world frame).
         #[arg(long, conflicts_with = "record")]
         trace: Option<PathBuf>,
+        /// Inject a fault as `control faults` does: the first fault of this file (the layout of
+        /// configs/faults.toml), beginning at its first phase's `after`. The same SEED, OBJECT
+        /// and INDEX rerun that trial of the fault table alone (recorded or traced).
+        #[arg(long)]
+        fault: Option<PathBuf>,
     },
     /// The pick-and-place table: randomised trials per object class, faithful against improved
     /// controller, written as CSV and printed.
@@ -165,6 +170,7 @@ pub fn run(command: Command) -> Result<()> {
             index,
             record,
             trace,
+            fault,
         } => run_one(
             hand.as_deref(),
             &object,
@@ -175,6 +181,7 @@ pub fn run(command: Command) -> Result<()> {
             index,
             record.as_deref(),
             trace.as_deref(),
+            fault.as_deref(),
         ),
         Command::Table(args) => table(&args),
         Command::Merge { shards, out } => merge(&shards, &out),
@@ -218,11 +225,7 @@ fn fault_table(
     }
     let cfg = scenario(config_path)?;
     let faults = match faults_path {
-        Some(p) => {
-            let text = std::fs::read_to_string(p)
-                .with_context(|| format!("cannot read {}", p.display()))?;
-            control::faults::FaultsConfig::from_toml(&text, &p.display().to_string())?
-        }
+        Some(p) => faults_file(p)?,
         None => control::faults::FaultsConfig::default(),
     };
     let controller = match controller_path {
@@ -259,6 +262,16 @@ fn fault_table(
     Ok(())
 }
 
+/// A fault table's configuration file (the layout of configs/faults.toml).
+fn faults_file(path: &Path) -> Result<control::faults::FaultsConfig> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    Ok(control::faults::FaultsConfig::from_toml(
+        &text,
+        &path.display().to_string(),
+    )?)
+}
+
 /// A controller configuration file, for a hand sampled at `rate_hz`.
 fn controller_file(path: &Path, rate_hz: f64) -> Result<ControllerConfig> {
     let mut c: ControllerConfig = config::load(Some(path))?;
@@ -286,8 +299,13 @@ fn run_one(
     index: u64,
     record: Option<&Path>,
     trace: Option<&Path>,
+    fault: Option<&Path>,
 ) -> Result<()> {
     let mut cfg = scenario(config_path)?;
+    let injection = match fault {
+        Some(p) => faults_file(p)?.first_injection(),
+        None => None,
+    };
     if let Some(hand) = hand {
         cfg.hand = hand.into();
     }
@@ -325,6 +343,7 @@ fn run_one(
                 csv.push_str(&format!(",limit_{0},load_{0}", a.name));
             }
             csv.push_str(",wrist_force_x,wrist_force_y,wrist_force_z");
+            csv.push_str(",object_x,object_y,object_z,object_tilt_deg,palm_x,palm_y,palm_z");
             csv.push('\n');
             let mut forces = vec![0.0; parts];
             let mut tracer = |stage: control::ScriptStage, sim: &tactus_sim::SimHand| {
@@ -339,15 +358,31 @@ fn run_one(
                 }
                 let w = sim.wrist_force().unwrap_or_default();
                 let _ = write!(csv, ",{:.4},{:.4},{:.4}", w.x, w.y, w.z);
+                // Ground truth, for reading a trace; the controller never sees it.
+                if let Ok(o) = sim.object_pose() {
+                    let [x, y, z] = o.position_array();
+                    let [_, qx, qy, _] = o.quaternion_wxyz();
+                    // The object's up axis against the world's: z of its rotated z axis.
+                    let up_z = 1.0 - 2.0 * (qx * qx + qy * qy);
+                    let tilt = up_z.clamp(-1.0, 1.0).acos().to_degrees();
+                    let _ = write!(csv, ",{x:.5},{y:.5},{z:.5},{tilt:.2}");
+                } else {
+                    csv.push_str(",,,,");
+                }
+                let [x, y, z] = sim.palm_pose().position_array();
+                let _ = write!(csv, ",{x:.5},{y:.5},{z:.5}");
                 csv.push('\n');
             };
-            let m = control::run_trial_traced(&world, &cfg, &c, label, &setup, &mut tracer)?;
+            let m =
+                control::run_trial_traced(&world, &cfg, &c, label, &setup, injection, &mut tracer)?;
             tactus_io::atomic::write(p, csv.as_bytes())
                 .with_context(|| format!("cannot write {}", p.display()))?;
             println!("wrote the trace to {}", p.display());
             m
         }
-        None => control::run_trial(&world, &cfg, &c, label, &setup, record)?,
+        None => {
+            control::trial::run_faulty_trial(&world, &cfg, &c, label, &setup, record, injection)?
+        }
     };
     println!("{}", serde_json::to_string_pretty(&m)?);
     println!(

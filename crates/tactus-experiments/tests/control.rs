@@ -324,8 +324,8 @@ fn the_arm_stops_where_it_is_when_the_hand_lets_go() {
                 }
             }
         };
-        let m =
-            control::run_trial_traced(&world, &cfg, &c, "improved", &setup, &mut tracer).unwrap();
+        let m = control::run_trial_traced(&world, &cfg, &c, "improved", &setup, None, &mut tracer)
+            .unwrap();
         assert!(m.success(), "{m:?}");
         sum / n as f64
     };

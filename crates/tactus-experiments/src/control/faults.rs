@@ -102,6 +102,17 @@ impl Default for FaultsConfig {
 }
 
 impl FaultsConfig {
+    /// The table's first fault at its first phase: the injection `tactus control run --fault`
+    /// reruns alone.
+    pub fn first_injection(&self) -> Option<Injection> {
+        let at = *self.phases.first()?;
+        Some(Injection {
+            kind: *self.faults.first()?,
+            at,
+            after: self.after.of(at),
+        })
+    }
+
     /// Parses a configuration from TOML (absent keys take the defaults, unknown keys are
     /// errors); `origin` (a file name) is named in the error.
     pub fn from_toml(text: &str, origin: &str) -> Result<Self, ExperimentError> {

@@ -596,17 +596,20 @@ pub type StepTracer<'a> = &'a mut dyn FnMut(ScriptStage, &SimHand);
 
 /// [`run_trial`] (not recorded), showing `tracer` the simulation after every physics step, for
 /// ground truth a table does not keep (each finger's force on the object against its motor's
-/// torque limit). The trial is the same as untraced.
+/// torque limit), optionally with a fault injected as [`run_faulty_trial`] does. The trial is
+/// the same as untraced.
 pub fn run_trial_traced(
     world: &World,
     cfg: &PickPlaceConfig,
     controller: &ControllerConfig,
     label: &str,
     setup: &TrialSetup,
+    injection: Option<Injection>,
     tracer: StepTracer,
 ) -> Result<TrialMetrics, ExperimentError> {
     let extras = Extras {
         tracer: Some(tracer),
+        injection,
         ..Extras::default()
     };
     run_any_trial(world, cfg, controller, label, setup, extras)

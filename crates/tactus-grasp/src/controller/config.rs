@@ -538,6 +538,12 @@ pub struct Variant {
     /// also counts as settled, so a squeeze its pads do not feel (a fingertip or knuckle
     /// contact) no longer keeps Load from ever settling; the law still drives the finger.
     pub stall_gap_rad: Option<f64>,
+    /// A finger counts as stalled ([`Variant::stall_gap_rad`]) only if its motor also moved
+    /// less than this (rad) since the last sample: a finger closing freely lags its command
+    /// too (the servo's speed limit), and a contact read off a corrupt sample (a spike) must
+    /// not let Load end with the fingers still in the air. 0.005 rad a sample is 0.1 rad/s at
+    /// 20 Hz, a twelfth of `v_close`.
+    pub stall_still_rad: f64,
     /// Paper (none): a slip raises `F_des` by `K_slip`, up to the pad's full scale, and no
     /// further. Some(w): a slip that finds a finger's `F_des` already at full scale winds that
     /// finger `w` rad further, so the grip can grow past what its largest cell can measure
@@ -570,6 +576,7 @@ impl Default for Variant {
             grip: GripLaw::Paper,
             hold_lost_samples: false,
             stall_gap_rad: None,
+            stall_still_rad: 0.005,
             slip_wind_rad: None,
             law_hold_samples: 1,
             arm_touchdown_n: None,
@@ -592,6 +599,7 @@ impl Variant {
             grip: GripLaw::Paper,
             hold_lost_samples: true,
             stall_gap_rad: None,
+            stall_still_rad: 0.005,
             slip_wind_rad: None,
             law_hold_samples: 1,
             arm_touchdown_n: None,
@@ -810,6 +818,7 @@ impl ControllerConfig {
         if let Some(g) = v.stall_gap_rad {
             positive("variant.stall_gap_rad", g)?;
         }
+        positive("variant.stall_still_rad", v.stall_still_rad)?;
         if let Some(w) = v.slip_wind_rad {
             positive("variant.slip_wind_rad", w)?;
         }
@@ -1021,11 +1030,13 @@ mod tests {
             ("stall_gap_rad", 0.0),
             ("slip_wind_rad", f64::NAN),
             ("arm_touchdown_n", -1.0),
+            ("stall_still_rad", 0.0),
         ] {
             let mut c = expected.clone();
             match key {
                 "stall_gap_rad" => c.variant.stall_gap_rad = Some(value),
                 "slip_wind_rad" => c.variant.slip_wind_rad = Some(value),
+                "stall_still_rad" => c.variant.stall_still_rad = value,
                 _ => c.variant.arm_touchdown_n = Some(value),
             }
             let e = c.validate().unwrap_err().to_string();

@@ -699,15 +699,16 @@ impl Controller {
                 continue;
             }
             let e = f.f_des - obs;
-            // A finger whose command already runs `stall_gap_rad` ahead of its motor presses
+            // A finger whose command already runs `stall_gap_rad` ahead of its still motor presses
             // with the servo's stiffness times that gap, whatever its pads read (a contact
             // past the last sensor, on a fingertip or a knuckle, is felt little or not at
             // all): it counts as settled, so Load ends; the law still drives it.
+            let still = (f.position - f.last_position).abs() < self.cfg.variant.stall_still_rad;
             let stalled = self
                 .cfg
                 .variant
                 .stall_gap_rad
-                .is_some_and(|g| e > 0.0 && f.target - f.position >= g);
+                .is_some_and(|g| e > 0.0 && still && f.target - f.position >= g);
             let (inside, u) = match regulated {
                 Some(r) => law::bounded_integral(e, f.f_des, r.deadband, r.gain, r.max_step),
                 None => (
