@@ -337,3 +337,30 @@ fn the_arm_stops_where_it_is_when_the_hand_lets_go() {
         "{target} N against {measured} N"
     );
 }
+
+/// The firm regulated grip (configs/variants/regulated_firm.toml) places the glass jar of trial
+/// 0 of `tactus control table --seed 2`, which the improved controller does not place. Its grip
+/// sits on the fingertips and the pads read a few counts: without the slip detector's floor,
+/// their quantisation noise passes the Weber threshold as soon as the placement's blanking ends,
+/// and the hand lets the jar go above the platform.
+#[test]
+fn the_firm_regulated_grip_places_the_jar_and_its_slip_floor_keeps_it_from_letting_go_early() {
+    let catalog = Catalog::default_catalog().unwrap();
+    let cfg = PickPlaceConfig::default();
+    let world = control::world(&catalog, &cfg, "glass_jar").unwrap();
+    let seed = tactus_core::seed::sub_seed(2, "glass_jar");
+    let setup = TrialSetup::draw(&cfg, &world.object, seed, 0);
+    let text = include_str!("../../../configs/variants/regulated_firm.toml");
+    let firm = tactus_grasp::controller::ControllerConfig::from_toml(text).unwrap();
+    let run = |c: &tactus_grasp::controller::ControllerConfig| {
+        control::run_trial(&world, &cfg, c, "regulated_firm", &setup, None).unwrap()
+    };
+    let m = run(&firm);
+    assert!(m.success() && !m.released_early && !m.crushed, "{m:?}");
+    let improved = run(&ControllerKind::Improved.config(cfg.sensor_rate_hz));
+    assert!(!improved.success(), "{improved:?}");
+    let mut unfloored = firm.clone();
+    unfloored.variant.slip_floor_counts = 0.0;
+    let m = run(&unfloored);
+    assert!(m.picked && m.released_early && !m.success(), "{m:?}");
+}

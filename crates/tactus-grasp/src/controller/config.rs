@@ -544,6 +544,11 @@ pub struct Variant {
     /// not let Load end with the fingers still in the air. 0.005 rad a sample is 0.1 rad/s at
     /// 20 Hz, a twelfth of `v_close`.
     pub stall_still_rad: f64,
+    /// Paper (0): slip when the high-passed disturbance exceeds `eps_slip |F_obs|`. More: it
+    /// must also exceed this many counts (`tactus_grasp::controller::law::detect_slip`'s
+    /// floor), above the TakkTile's quantisation noise, whose high-passed norm over three
+    /// fingers reaches 2 counts on a still grip.
+    pub slip_floor_counts: f64,
     /// Paper (none): a slip raises `F_des` by `K_slip`, up to the pad's full scale, and no
     /// further. Some(w): a slip that finds a finger's `F_des` already at full scale winds that
     /// finger `w` rad further, so the grip can grow past what its largest cell can measure
@@ -577,6 +582,7 @@ impl Default for Variant {
             hold_lost_samples: false,
             stall_gap_rad: None,
             stall_still_rad: 0.005,
+            slip_floor_counts: 0.0,
             slip_wind_rad: None,
             law_hold_samples: 1,
             arm_touchdown_n: None,
@@ -600,6 +606,7 @@ impl Variant {
             hold_lost_samples: true,
             stall_gap_rad: None,
             stall_still_rad: 0.005,
+            slip_floor_counts: 0.0,
             slip_wind_rad: None,
             law_hold_samples: 1,
             arm_touchdown_n: None,
@@ -819,6 +826,13 @@ impl ControllerConfig {
             positive("variant.stall_gap_rad", g)?;
         }
         positive("variant.stall_still_rad", v.stall_still_rad)?;
+        if !(v.slip_floor_counts.is_finite() && v.slip_floor_counts >= 0.0) {
+            return Err(bad(
+                "variant.slip_floor_counts",
+                v.slip_floor_counts,
+                "must be a finite count of at least 0",
+            ));
+        }
         if let Some(w) = v.slip_wind_rad {
             positive("variant.slip_wind_rad", w)?;
         }
@@ -1031,12 +1045,14 @@ mod tests {
             ("slip_wind_rad", f64::NAN),
             ("arm_touchdown_n", -1.0),
             ("stall_still_rad", 0.0),
+            ("slip_floor_counts", -1.0),
         ] {
             let mut c = expected.clone();
             match key {
                 "stall_gap_rad" => c.variant.stall_gap_rad = Some(value),
                 "slip_wind_rad" => c.variant.slip_wind_rad = Some(value),
                 "stall_still_rad" => c.variant.stall_still_rad = value,
+                "slip_floor_counts" => c.variant.slip_floor_counts = value,
                 _ => c.variant.arm_touchdown_n = Some(value),
             }
             let e = c.validate().unwrap_err().to_string();
@@ -1067,6 +1083,23 @@ mod tests {
         r.coupling.safety = 1.0;
         r.coupling.accel_max_ratio = 1.0;
         assert_eq!(light, expected);
+    }
+
+    #[test]
+    fn the_firm_regulated_variant_file_is_the_regulated_one_with_its_five_keys() {
+        let firm = include_str!("../../../../configs/variants/regulated_firm.toml");
+        let firm = ControllerConfig::from_toml(firm).unwrap();
+        let regulated = include_str!("../../../../configs/variants/regulated.toml");
+        let mut expected = ControllerConfig::from_toml(regulated).unwrap();
+        expected.variant.slip_floor_counts = 5.0;
+        let GripLaw::Regulated(r) = &mut expected.variant.grip else {
+            panic!("regulated.toml is not a regulated grip")
+        };
+        r.initial_grip = 400.0;
+        r.gain = 2.6e-4;
+        r.max_step = 0.01;
+        r.load_s = 1.6;
+        assert_eq!(firm, expected);
     }
 
     #[test]

@@ -60,7 +60,8 @@ pub struct SlipCheck {
     pub detected: bool,
     /// `|F~_obs|`: norm of the per-finger high-frequency disturbance (counts).
     pub magnitude: f64,
-    /// `eps_slip |F_obs|`: the Weber's-law threshold it must exceed (counts).
+    /// `eps_slip |F_obs|`, or the floor when that is higher: the threshold it must exceed
+    /// (counts).
     pub threshold: f64,
     /// `|F_obs,BP|`: norm of the per-finger mid-range disturbance (counts).
     pub bandpass: f64,
@@ -75,16 +76,21 @@ pub struct SlipCheck {
 /// `f_bandpass` the per-finger maxima of the magnitudes of the high- and band-passed pressures
 /// (a slip shows as a drop as well as a rise, so the sign of a disturbance is not kept). Only
 /// the fingers flagged in `engaged` (those in contact with the object) count.
+///
+/// `floor` (counts; 0 in the paper) is an absolute threshold under the Weber one: Weber's law
+/// fails near the threshold of feeling, and a grip the pads hardly read (a contact on the
+/// fingertips, past the last cell) puts `eps_slip |F_obs|` below the sensors' own noise, so
+/// that every sample's quantisation "slips".
 pub fn detect_slip(
     f_obs: &[f64],
     f_highpass: &[f64],
     f_bandpass: &[f64],
     engaged: &[bool],
-    eps_slip: f64,
+    (eps_slip, floor): (f64, f64),
     eps_bp: f64,
 ) -> SlipCheck {
     let magnitude = masked_norm(f_highpass, engaged);
-    let threshold = eps_slip * masked_norm(f_obs, engaged);
+    let threshold = (eps_slip * masked_norm(f_obs, engaged)).max(floor);
     let bandpass = masked_norm(f_bandpass, engaged);
     SlipCheck {
         detected: magnitude > threshold && bandpass < eps_bp,
@@ -189,15 +195,38 @@ mod tests {
         let quiet = [0.0, 0.0, 0.0];
         let small = [0.1, 0.1, 100.0];
         let big = [40.0, 40.0, 0.0]; // norm 56.6 > 50
-        assert!(!detect_slip(&f_obs, &small, &quiet, &engaged, 1.0, 0.25).detected);
-        let s = detect_slip(&f_obs, &big, &quiet, &engaged, 1.0, 0.25);
+        assert!(!detect_slip(&f_obs, &small, &quiet, &engaged, (1.0, 0.0), 0.25).detected);
+        let s = detect_slip(&f_obs, &big, &quiet, &engaged, (1.0, 0.0), 0.25);
         assert!(s.detected);
         assert!((s.threshold - 50.0).abs() < 1e-12);
         // A grip-force change shows in the band-pass and vetoes the slip.
         let busy = [0.3, 0.0, 0.0];
-        assert!(!detect_slip(&f_obs, &big, &busy, &engaged, 1.0, 0.25).detected);
+        assert!(!detect_slip(&f_obs, &big, &busy, &engaged, (1.0, 0.0), 0.25).detected);
         // A lower Weber fraction detects smaller slips.
-        assert!(detect_slip(&f_obs, &[5.0, 5.0, 0.0], &quiet, &engaged, 0.1, 0.25).detected);
+        assert!(detect_slip(&f_obs, &[5.0, 5.0, 0.0], &quiet, &engaged, (0.1, 0.0), 0.25).detected);
+    }
+
+    #[test]
+    fn a_floor_keeps_quantisation_noise_on_a_grip_the_pads_hardly_read_from_slipping() {
+        // A firm grip on the fingertips: the largest cells read a few counts, and their
+        // half-count quantisation high-passes to a norm of about 2 counts.
+        let engaged = [true, true, true];
+        let f_obs = [3.0, 2.5, 4.0];
+        let noise = [1.0, 1.0, 1.5];
+        let quiet = [0.0; 3];
+        let weber = detect_slip(&f_obs, &noise, &quiet, &engaged, (0.3, 0.0), 1e9);
+        assert!(weber.detected, "{weber:?}");
+        let floored = detect_slip(&f_obs, &noise, &quiet, &engaged, (0.3, 5.0), 1e9);
+        assert!(!floored.detected);
+        assert_eq!(floored.threshold, 5.0);
+        // A real slip's burst passes the floor, and on a firm grip of full-scale cells the
+        // Weber threshold is the higher one and the floor changes nothing.
+        let burst = [6.0, 5.0, 4.0];
+        assert!(detect_slip(&f_obs, &burst, &quiet, &engaged, (0.3, 5.0), 1e9).detected);
+        let full = [255.0; 3];
+        let a = detect_slip(&full, &burst, &quiet, &engaged, (0.3, 5.0), 1e9);
+        let b = detect_slip(&full, &burst, &quiet, &engaged, (0.3, 0.0), 1e9);
+        assert_eq!(a, b);
     }
 
     #[test]

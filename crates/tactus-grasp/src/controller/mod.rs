@@ -914,7 +914,7 @@ impl Controller {
             self.signals.f_highpass(),
             self.signals.f_bandpass(),
             &self.engaged,
-            tb.eps_slip,
+            (tb.eps_slip, self.cfg.variant.slip_floor_counts),
             tb.eps_bp,
         )
     }
