@@ -148,3 +148,46 @@ fn spikes_while_closing_do_not_end_load_on_fingers_still_in_the_air() {
     let m = run(&unchecked);
     assert!(m.dropped, "{m:?}");
 }
+
+/// Spikes while closing stop the firm regulated grip's fingers on false contacts in the air,
+/// and its bounded step would take them to the can only after the lift has begun: with
+/// `recheck_contacts_on_spikes` the report sends every finger closing again from where it is
+/// (trial 4 of seed 1: the can placed); without it the lift leaves the can on the table.
+#[test]
+fn spikes_while_closing_send_the_firm_grip_back_to_find_its_contacts() {
+    let catalog = Catalog::default_catalog().unwrap();
+    let cfg = PickPlaceConfig::default();
+    let world = control::world(&catalog, &cfg, "pringles_can").unwrap();
+    let seed = tactus_core::seed::sub_seed(1, "pringles_can");
+    let setup = TrialSetup::draw(&cfg, &world.object, seed, 4);
+    let text = include_str!("../../../configs/variants/regulated_firm.toml");
+    let firm = tactus_grasp::controller::ControllerConfig::from_toml(text).unwrap();
+    assert!(firm.monitor.recheck_contacts_on_spikes);
+    let injection = Injection {
+        kind: FaultKind::Spikes {
+            probability: 0.5,
+            counts: 255.0,
+        },
+        at: InjectAt::Close,
+        after: 0.2,
+    };
+    let run = |c: &tactus_grasp::controller::ControllerConfig| {
+        run_faulty_trial(
+            &world,
+            &cfg,
+            c,
+            "regulated_firm",
+            &setup,
+            None,
+            Some(injection),
+        )
+        .unwrap()
+    };
+    let m = run(&firm);
+    assert_eq!(m.fault.map(|f| f.class), Some(FaultClass::Spikes), "{m:?}");
+    assert!(m.picked && !m.dropped && m.on_platform, "{m:?}");
+    let mut without = firm.clone();
+    without.monitor.recheck_contacts_on_spikes = false;
+    let m = run(&without);
+    assert!(!m.picked, "{m:?}");
+}

@@ -1086,7 +1086,7 @@ mod tests {
     }
 
     #[test]
-    fn the_firm_regulated_variant_file_is_the_regulated_one_with_its_six_keys() {
+    fn the_firm_regulated_variant_file_is_the_regulated_one_with_its_seven_keys() {
         let firm = include_str!("../../../../configs/variants/regulated_firm.toml");
         let firm = ControllerConfig::from_toml(firm).unwrap();
         let regulated = include_str!("../../../../configs/variants/regulated.toml");
@@ -1100,6 +1100,7 @@ mod tests {
         r.max_step = 0.01;
         r.load_s = 1.6;
         r.ceiling = 550.0;
+        expected.monitor.recheck_contacts_on_spikes = true;
         assert_eq!(firm, expected);
     }
 

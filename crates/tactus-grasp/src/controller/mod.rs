@@ -487,6 +487,23 @@ impl Controller {
             },
         );
         self.fault.get_or_insert((d.class, response));
+        let grasping = matches!(self.phase, Phase::Close | Phase::Load);
+        if d.class == FaultClass::Spikes && grasping && self.cfg.monitor.recheck_contacts_on_spikes
+        {
+            if self.phase == Phase::Load {
+                self.transition(t, Phase::Close, Cause::Fault);
+            }
+            self.history.clear();
+            self.signals.reset_pressures();
+            for (f, e) in self.fingers.iter_mut().zip(self.engaged.iter_mut()) {
+                if f.engaged {
+                    f.engaged = false;
+                    *e = false;
+                    f.drive = Drive::Closing;
+                    f.target = f.position;
+                }
+            }
+        }
         match response {
             SafeResponse::Open => self.transition(t, Phase::Open, Cause::Fault),
             SafeResponse::HoldStopArm | SafeResponse::SetDown => {

@@ -204,6 +204,18 @@ pub struct MonitorConfig {
     /// without spikes keeps its slip cue, a corrupt stream stops feeding the law full-scale
     /// readings that would make it open the finger.
     pub mask_reported_spikes: bool,
+    /// Spikes reported while the hand closes: the contacts found so far are looked for again.
+    /// A spike reads as a contact (a cell at full scale is far above the contact threshold),
+    /// and a finger stopped on one waits in the air; every engaged finger goes back to
+    /// closing from where its motor is, so a finger really on the object finds it again on
+    /// the next masked sample and one stopped on a spike closes on; the pressure filters and
+    /// Load's history, which the spikes reached, start again, and a Load already begun goes
+    /// back to Close. Off by default (the improved controller's windowed law drives a finger
+    /// left in the air onto the object within a few samples anyway: spikes while closing
+    /// dropped 2 of 11 objects without it, 3 of 11 with it); the firm regulated grip's bounded
+    /// step does not (21 of 21 without it, 4 of 21 with it; `tactus control faults --trials 10
+    /// --seed 1`).
+    pub recheck_contacts_on_spikes: bool,
     pub spike_window_s: f64,
     /// The ReFlex's delivery is estimated at 10 ms with a 5 ms jitter (hand file): a reading
     /// older than two 20 Hz periods is late.
@@ -278,6 +290,7 @@ impl Default for MonitorConfig {
             spike_quiet_samples: 4,
             mask_spikes: false,
             mask_reported_spikes: true,
+            recheck_contacts_on_spikes: false,
             spike_window_s: 1.0,
             max_age_s: 0.1,
             delay_samples: 2,

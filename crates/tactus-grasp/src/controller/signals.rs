@@ -325,12 +325,18 @@ impl Signals {
     }
 
     pub(crate) fn reset(&mut self) {
-        self.lp.reset();
-        self.hp.reset();
-        self.bp.reset();
+        self.reset_pressures();
         self.accel_bank.reset();
         self.accel = None;
         self.accel_highpass = [0.0; 3];
+    }
+
+    /// Restarts the pressure filters (the next update starts them afresh), the accelerometer's
+    /// kept: what they hold came from a stream found corrupt.
+    pub(crate) fn reset_pressures(&mut self) {
+        self.lp.reset();
+        self.hp.reset();
+        self.bp.reset();
     }
 
     /// Every cell as a raw sensor count, fingers in order, each finger's pads in binding order.
