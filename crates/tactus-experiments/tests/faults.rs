@@ -104,21 +104,17 @@ fn a_finger_lost_while_lifting_asks_the_arm_to_set_the_object_down() {
     assert!(m.upright && !m.crushed && !m.on_platform, "{m:?}");
 }
 
-/// Spikes while the fingers close (half the samples put a cell at full scale) read as a
-/// contact before the fingers reach the can. A Load that settles on a stalled finger
-/// (`stall_gap_rad`) must not take a finger still closing freely, and lagging its command,
-/// for a stalled one: with the stillness check (`stall_still_rad`) trial 7 of seed 1 places
-/// the can; counting every lagging finger as stalled (the check off), Load ends with the
-/// fingers still closing on air and the grip that follows loses the can in the carry.
-#[test]
-fn spikes_while_closing_do_not_end_load_on_fingers_still_in_the_air() {
+/// Trial `index` of the crisps can, seed 1, with `c`: a cell at full scale in half the samples
+/// from 0.2 s into the grasp (the fault table's spikes while closing).
+fn spikes_while_closing(
+    index: u64,
+    c: &tactus_grasp::controller::ControllerConfig,
+) -> control::TrialMetrics {
     let catalog = Catalog::default_catalog().unwrap();
     let cfg = PickPlaceConfig::default();
     let world = control::world(&catalog, &cfg, "pringles_can").unwrap();
     let seed = tactus_core::seed::sub_seed(1, "pringles_can");
-    let setup = TrialSetup::draw(&cfg, &world.object, seed, 7);
-    let text = include_str!("../../../configs/variants/stall_settle.toml");
-    let stall = tactus_grasp::controller::ControllerConfig::from_toml(text).unwrap();
+    let setup = TrialSetup::draw(&cfg, &world.object, seed, index);
     let injection = Injection {
         kind: FaultKind::Spikes {
             probability: 0.5,
@@ -127,25 +123,26 @@ fn spikes_while_closing_do_not_end_load_on_fingers_still_in_the_air() {
         at: InjectAt::Close,
         after: 0.2,
     };
-    let run = |c: &tactus_grasp::controller::ControllerConfig| {
-        run_faulty_trial(
-            &world,
-            &cfg,
-            c,
-            "stall_settle",
-            &setup,
-            None,
-            Some(injection),
-        )
-        .unwrap()
-    };
-    let m = run(&stall);
+    run_faulty_trial(&world, &cfg, c, "variant", &setup, None, Some(injection)).unwrap()
+}
+
+/// Spikes while the fingers close (half the samples put a cell at full scale) read as a
+/// contact before the fingers reach the can. A Load that settles on a stalled finger
+/// (`stall_gap_rad`) must not take a finger still closing freely, and lagging its command,
+/// for a stalled one: with the stillness check (`stall_still_rad`) trial 7 of seed 1 places
+/// the can; counting every lagging finger as stalled (the check off), Load ends with the
+/// fingers still closing on air and the grip that follows loses the can in the carry.
+#[test]
+fn spikes_while_closing_do_not_end_load_on_fingers_still_in_the_air() {
+    let text = include_str!("../../../configs/variants/stall_settle.toml");
+    let stall = tactus_grasp::controller::ControllerConfig::from_toml(text).unwrap();
+    let m = spikes_while_closing(7, &stall);
     let f = m.fault.expect("the spikes were reported");
     assert_eq!(f.class, FaultClass::Spikes, "{m:?}");
     assert!(m.picked && !m.dropped && m.on_platform, "{m:?}");
     let mut unchecked = stall.clone();
     unchecked.variant.stall_still_rad = 1e9;
-    let m = run(&unchecked);
+    let m = spikes_while_closing(7, &unchecked);
     assert!(m.dropped, "{m:?}");
 }
 
@@ -155,39 +152,14 @@ fn spikes_while_closing_do_not_end_load_on_fingers_still_in_the_air() {
 /// (trial 4 of seed 1: the can placed); without it the lift leaves the can on the table.
 #[test]
 fn spikes_while_closing_send_the_firm_grip_back_to_find_its_contacts() {
-    let catalog = Catalog::default_catalog().unwrap();
-    let cfg = PickPlaceConfig::default();
-    let world = control::world(&catalog, &cfg, "pringles_can").unwrap();
-    let seed = tactus_core::seed::sub_seed(1, "pringles_can");
-    let setup = TrialSetup::draw(&cfg, &world.object, seed, 4);
     let text = include_str!("../../../configs/variants/regulated_firm.toml");
     let firm = tactus_grasp::controller::ControllerConfig::from_toml(text).unwrap();
     assert!(firm.monitor.recheck_contacts_on_spikes);
-    let injection = Injection {
-        kind: FaultKind::Spikes {
-            probability: 0.5,
-            counts: 255.0,
-        },
-        at: InjectAt::Close,
-        after: 0.2,
-    };
-    let run = |c: &tactus_grasp::controller::ControllerConfig| {
-        run_faulty_trial(
-            &world,
-            &cfg,
-            c,
-            "regulated_firm",
-            &setup,
-            None,
-            Some(injection),
-        )
-        .unwrap()
-    };
-    let m = run(&firm);
+    let m = spikes_while_closing(4, &firm);
     assert_eq!(m.fault.map(|f| f.class), Some(FaultClass::Spikes), "{m:?}");
     assert!(m.picked && !m.dropped && m.on_platform, "{m:?}");
     let mut without = firm.clone();
     without.monitor.recheck_contacts_on_spikes = false;
-    let m = run(&without);
+    let m = spikes_while_closing(4, &without);
     assert!(!m.picked, "{m:?}");
 }

@@ -826,13 +826,7 @@ impl ControllerConfig {
             positive("variant.stall_gap_rad", g)?;
         }
         positive("variant.stall_still_rad", v.stall_still_rad)?;
-        if !(v.slip_floor_counts.is_finite() && v.slip_floor_counts >= 0.0) {
-            return Err(bad(
-                "variant.slip_floor_counts",
-                v.slip_floor_counts,
-                "must be a finite count of at least 0",
-            ));
-        }
+        non_negative("variant.slip_floor_counts", v.slip_floor_counts)?;
         if let Some(w) = v.slip_wind_rad {
             positive("variant.slip_wind_rad", w)?;
         }
